@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from interrobot.control import run_trial
-from interrobot.experiments.runs import make_learner
+from interrobot.learners import make_learner
 from interrobot.learning import LearnerFeedForward
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_trajectory

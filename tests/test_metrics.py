@@ -9,6 +9,7 @@ from interrobot.exceptions import InvalidParameterError
 from interrobot.experiments.metrics import (
     convergence_threshold,
     format_trials,
+    saving,
     training_time,
     trials_to_converge,
 )
@@ -31,7 +32,11 @@ def test_trials_to_converge_requires_every_later_trial_below():
     assert trials_to_converge([], 2.0) is None
 
 
-def test_training_time_and_format():
-    assert training_time(4, 30, 8.4, 14.0) == (pytest.approx(47.6), True)
-    assert training_time(None, 30, 8.4) == (pytest.approx(252.0), False)
+def test_training_time_saving_and_format():
+    # Table II's youbot transfer cell: (4, 5) trials of 8.4 s plus 14 s babbling.
+    assert training_time([4, 5], 8.4, 14.0) == pytest.approx(89.6)
+    times = training_time([np.array([4, 30]), np.array([5, 30])], 8.4, 14.0)
+    np.testing.assert_allclose(times, [89.6, 518.0])
+    np.testing.assert_allclose(saving(times[:1], 243.6), [100 * (1 - 89.6 / 243.6)])
+    assert saving(np.array([243.6]), 243.6)[0] == 0.0
     assert format_trials(None, 30) == ">30" and format_trials(3, 30) == "3"

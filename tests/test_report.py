@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from interrobot.experiments.claims import judge_claims, saving
+from interrobot.experiments.claims import saving_per_seed as saving
+from interrobot.experiments.groups import group_records
 from interrobot.experiments.registry import EXPERIMENTS
-from interrobot.experiments.report import group_records, table_ii
+from interrobot.experiments.report import judge_claims
+from interrobot.experiments.tables import table_ii
 
 
 def _record(target, star, init, errors, seed=0, source=None, d=None):

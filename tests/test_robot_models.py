@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from interrobot.robots import load_robot
 from interrobot.robots.registry import ROBOTS
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
 
@@ -98,12 +99,16 @@ def test_moving_mass_matches_sources(robot):
     assert np.all(m.body_inertia[1:] > 0)
 
 
-def test_keyframe_home_equals_registry_and_is_inside_limits(robot):
-    _, m, spec = robot
+def _home(m) -> np.ndarray:
+    return m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")].copy()
+
+
+def test_robot_home_is_the_keyframe_and_inside_limits(robot):
+    name, m, _ = robot
     k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     assert k >= 0
-    np.testing.assert_allclose(m.key_qpos[k], spec.home)
-    home = np.asarray(spec.home)
+    home = _home(m)
+    np.testing.assert_array_equal(load_robot(name).home, home)  # the one source of truth
     lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
     assert np.all(home > lo + 0.1) and np.all(home < hi - 0.1)
 
@@ -115,7 +120,7 @@ def test_gravity_compensated_hold_keeps_arm_still(robot, frictionless):
     d = mujoco.MjData(m)
     if frictionless:  # the held torque alone must balance the arm
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
-    home = np.asarray(spec.home, dtype=float)
+    home = _home(m)
     d.qpos[:] = home
     mujoco.mj_inverse(m, d)
     tau = d.qfrc_inverse.copy()
@@ -132,11 +137,11 @@ def test_gravity_compensated_hold_keeps_arm_still(robot, frictionless):
 def test_unforced_release_stays_finite(robot):
     _, m, spec = robot
     d = mujoco.MjData(m)
-    d.qpos[:] = spec.home
+    d.qpos[:] = _home(m)
     moved = 0.0
     for _ in range(2000):
         mujoco.mj_step(m, d)
-        moved = max(moved, float(np.max(np.abs(d.qpos - np.asarray(spec.home)))))
+        moved = max(moved, float(np.max(np.abs(d.qpos - _home(m)))))
     assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
     assert moved > 1e-3  # gravity does act: the unforced arm falls
     lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
@@ -147,7 +152,7 @@ def test_low_gain_pid_is_stable(robot):
     """The paper's PID at 1 ms steps settles on a 0.1 rad step without oscillating away."""
     _, m, spec = robot
     d = mujoco.MjData(m)
-    home = np.asarray(spec.home, dtype=float)
+    home = _home(m)
     d.qpos[:] = home
     target = home + 0.1
     integ = np.zeros(m.nu)

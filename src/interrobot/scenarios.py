@@ -31,3 +31,11 @@ def star_trajectory(robot, robot_name: str, star: str) -> JointTrajectory:
     if traj.q.shape[1] != robot.n_dof:
         raise InvalidParameterError(f"robot {robot.name!r} is not the registry's {robot_name!r}")
     return traj
+
+
+def star_key(robot_name: str, star: str, planar: bool) -> str:
+    """Registry key of a robot's star: planar tasks use ``p1``/``p2`` where the robot has them
+    (the youbot), else its own stars (the 2-link arm's stars are planar already)."""
+    key = f"p{star}" if planar and f"p{star}" in get_spec(robot_name).stars else star
+    star_spec(robot_name, key)  # validates
+    return key

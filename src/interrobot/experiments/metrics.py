@@ -51,16 +51,20 @@ def trials_to_converge(errors: Sequence[float], threshold: float) -> int | None:
 
 
 def training_time(
-    trials: int | None, max_trials: int, trial_length: float, babbling_time: float = 0.0
-) -> tuple[float, bool]:
-    """Training time [s] = trials × trial length (+ babbling for random/transfer).
+    trials_by_star: Sequence[np.ndarray | float], trial_length: float, babbling_time: float = 0.0
+) -> np.ndarray:
+    """Training time [s] of Table II, per seed: every star's trials × trial length, plus the
+    target's motor babbling once (random and transfer initialisations).
 
-    Returns the time and whether it is exact; a run that did not converge counts ``max_trials``
-    trials and is flagged as a lower bound.
+    A run that did not converge counts its number of trials (a lower bound, see
+    :func:`trials_to_converge`'s callers).
     """
-    converged = trials is not None
-    n = trials if converged else max_trials
-    return n * trial_length + babbling_time, converged
+    return sum(np.asarray(t, dtype=float) for t in trials_by_star) * trial_length + babbling_time
+
+
+def saving(times: np.ndarray, scratch_time: float | np.ndarray) -> np.ndarray:
+    """Saving of training time against scratch [%]: 100 × (1 − time / time_scratch)."""
+    return 100.0 * (1.0 - np.asarray(times, dtype=float) / np.mean(scratch_time))
 
 
 def format_trials(trials: int | None, max_trials: int) -> str:

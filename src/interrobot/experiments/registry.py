@@ -1,26 +1,57 @@
-"""The paper's experiments E1-E5 (PROTOCOL.md section 6) as named grids of runs."""
+"""Named experiments: each declares its grid, its claims and its report sections.
+
+An experiment is one :class:`Experiment` registered in :data:`EXPERIMENTS` beside its analysis
+(the paper's are in :mod:`interrobot.experiments.suite`); the runner and the report loop over
+what it declares and never branch on its name.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
 
 from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.runs import RunSpec
+from interrobot.experiments.inits import INITS
+from interrobot.experiments.runs import BASELINE, RunSpec
+from interrobot.registry import Registry
+
+#: ``claims(groups, experiment) -> list of {"claim", "paper", "measured", "verdict"}``.
+ClaimsFn = Callable[[dict, "Experiment"], list[dict]]
+#: ``report(context, experiment) -> (Markdown lines, summary value)``; see
+#: :class:`interrobot.experiments.report.ReportContext`.
+ReportFn = Callable[[Any, "Experiment"], tuple[list[str], Any]]
+
+
+def _no_claims(groups: dict, experiment: Experiment) -> list[dict]:
+    return []
+
+
+def _standard_report(ctx, experiment: Experiment) -> tuple[list[str], Any]:
+    from interrobot.experiments.report import standard_sections
+
+    return standard_sections(ctx, experiment)
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """A grid of learning runs and the paper's claim it checks.
+    """A grid of learning runs, the claims it checks and how it is reported.
 
     name: Registry name (E1 ...).
     title: One line.
-    pairs: (source, target) robot pairs; every target also gets scratch and random runs.
+    pairs: (source, target) robot pairs; every target also gets a scratch run.
     stars: Star numbers.
-    inits: Initialisations of the target.
-    latent_dims: Latent dimensions d of the transfer maps (one per pair, or a sweep).
+    inits: Registered initialisations of the target.
+    latent_dims: Latent dimensions d of the transfer maps (one, or a sweep).
     planar: 2-D stars and planar babbling (E3).
-    claim: What the paper reports, to compare with.
-    quick_pairs: Pairs of the ``--quick`` variant (one seed).
+    claim: What the paper reports, to compare with (one line).
+    quick_pairs: Pairs of the ``--quick`` variant (one seed); empty: no quick variant.
+    paper_table: The paper's Table II cells by target and init kind ("scratch", "random",
+        "transfer"): ((trials Star 1, trials Star 2), time [s], saving [%] or None).
+    claims: Judges the experiment's claims on the grouped records.
+    report: Writes its tables and figures and returns its report section.
+    in_sensitivity: Its cells take part in the threshold-sensitivity table (a sweep does not).
+    options: Settings its analysis reads (which target and star Fig. 6 shows, ...).
     """
 
     name: str
@@ -32,6 +63,11 @@ class Experiment:
     planar: bool = False
     claim: str = ""
     quick_pairs: tuple[tuple[str, str], ...] = ()
+    paper_table: dict = field(default_factory=dict)
+    claims: ClaimsFn = _no_claims
+    report: ReportFn = _standard_report
+    in_sensitivity: bool = True
+    options: dict = field(default_factory=dict)
 
     def runs(
         self,
@@ -42,7 +78,7 @@ class Experiment:
         n_source_trials: int = 15,
         learner: str = "lwpr",
     ) -> list[RunSpec]:
-        """Every run of the grid (scratch runs are deterministic: one, with seed 0)."""
+        """Every run of the grid (a deterministic initialisation runs once, with seed 0)."""
         pairs = self.quick_pairs if quick and self.quick_pairs else self.pairs
         specs: list[RunSpec] = []
         for source, target in pairs:
@@ -55,82 +91,58 @@ class Experiment:
                     learner=learner,
                     n_source_trials=n_source_trials,
                 )
-                specs.append(RunSpec(init="scratch", **common).scratch())
-                for seed in seeds:
-                    for init in self.inits:
-                        if init == "scratch":
-                            continue
-                        if init == "random":
-                            specs.append(RunSpec(init=init, seed=seed, **common))
-                            continue
-                        for d in self.latent_dims:
-                            specs.append(
-                                RunSpec(init=init, seed=seed, source=source, latent_dim=d, **common)
-                            )
+                specs.append(RunSpec(init=BASELINE, **common).scratch())
+                for init in self.inits:
+                    specs += self._init_runs(init, seeds, source, common)
         return list(dict.fromkeys(specs))  # the same scratch run may come from two pairs
 
+    def _init_runs(self, init: str, seeds, source: str, common: dict) -> list[RunSpec]:
+        entry = INITS.get(init)
+        if not entry.seeded:
+            return [] if init == BASELINE else [RunSpec(init=init, **common)]
+        if not entry.needs_source:
+            return [RunSpec(init=init, seed=seed, **common) for seed in seeds]
+        return [
+            RunSpec(init=init, seed=seed, source=source, latent_dim=d, **common)
+            for seed in seeds
+            for d in self.latent_dims
+        ]
 
-ALL_INITS = ("scratch", "random", "transfer-pa", "transfer-lpa")
 
-EXPERIMENTS: dict[str, Experiment] = {
-    "E1": Experiment(
-        name="E1",
-        title="youbot <-> pincher, Star 1 and 2, four initialisations, d = 16",
-        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
-        stars=("1", "2"),
-        inits=ALL_INITS,
-        latent_dims=(16,),
-        claim=(
-            "Figs. 4-5, Table II: transfer saves 63.2 % of the youbot's training time and "
-            "58.7 % of the pincher's; random initialisation 4.6 % and 15.8 %"
-        ),
-        quick_pairs=(("pincher", "youbot"),),
-    ),
-    "E2": Experiment(
-        name="E2",
-        title="youbot <-> arm3, Star 1 and 2, d = 7",
-        pairs=(("arm3", "youbot"), ("youbot", "arm3")),
-        stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa"),
-        latent_dims=(7,),
-        claim="Fig. 7: transfer from arm3 still helps the youbot, less than from the pincher",
-    ),
-    "E3": Experiment(
-        name="E3",
-        title="youbot <-> planar2 in 2-D, 0.5 s half-rays, d = 5",
-        pairs=(("planar2", "youbot"), ("youbot", "planar2")),
-        stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa"),
-        latent_dims=(5,),
-        planar=True,
-        claim="Fig. 8: little gain for the youbot, a gain for the 2-link arm",
-    ),
-    "E5": Experiment(
-        name="E5",
-        title="latent dimension sweep, pincher -> youbot, Star 2, PCA+PA",
-        pairs=(("pincher", "youbot"),),
-        stars=("2",),
-        inits=("scratch", "transfer-pa"),
-        latent_dims=(2, 4, 6, 8, 10, 12, 14, 16),
-        claim="Section V-B: d < 10 barely transfers any useful knowledge; d = 16 suffices",
-    ),
-}
-#: E4 (first-trial paths and transferred joints, Fig. 6) is drawn from E1's runs.
-FIGURE_ONLY = {"E4": "E1"}
+#: Experiments by name. ``FIGURE_ONLY`` names are drawn from another experiment's runs.
+EXPERIMENTS: Registry[Experiment] = Registry("experiment")
+FIGURE_ONLY: dict[str, str] = {}
 
 
 def get_experiments(names: list[str] | None) -> list[Experiment]:
-    """Experiments by name (E4 brings in E1, whose runs it draws); all when names is empty."""
-    valid = sorted([*EXPERIMENTS, *FIGURE_ONLY])
+    """Experiments by name (a figure-only name brings in the experiment whose runs it draws);
+    all when names is empty."""
+    _load_suite()
+    valid = sorted([*EXPERIMENTS.names(), *FIGURE_ONLY])
     names = names or valid
     out: list[Experiment] = []
     for name in names:
-        key = name.upper()
+        key = name.upper() if isinstance(name, str) else name
         key = FIGURE_ONLY.get(key, key)
-        if key not in EXPERIMENTS:
+        if key not in EXPERIMENTS.names():
             raise InvalidParameterError(
                 f"unknown experiment {name!r}; valid experiments are {', '.join(valid)}"
             )
-        if EXPERIMENTS[key] not in out:
-            out.append(EXPERIMENTS[key])
+        if EXPERIMENTS.get(key) not in out:
+            out.append(EXPERIMENTS.get(key))
     return out
+
+
+def experiment_names() -> list[str]:
+    """Every name ``reproduce`` accepts."""
+    _load_suite()
+    return sorted([*EXPERIMENTS.names(), *FIGURE_ONLY])
+
+
+def _load_suite() -> None:
+    import interrobot.experiments.suite  # noqa: F401
+
+
+# The paper's experiments register themselves beside their analysis; importing the registry
+# makes them available (they import the names defined above).
+_load_suite()

@@ -15,7 +15,9 @@ from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from interrobot.exceptions import InterrobotError
-from interrobot.experiments.runs import RunSpec, Store, run
+from interrobot.experiments.inits import INITS, SOURCE_BABBLING, SOURCE_SCRATCH, TARGET_BABBLING
+from interrobot.experiments.runs import BASELINE, RunSpec, run
+from interrobot.experiments.store import Store
 
 Task = tuple[str, tuple]
 
@@ -34,19 +36,21 @@ def _execute(root: str, task: Task):
 
 
 def stages(specs: Iterable[RunSpec]) -> tuple[list[Task], list[Task]]:
-    """Split a grid into (shared pieces, the rest), without duplicates."""
+    """Split a grid into (shared pieces, the rest), without duplicates: the pieces are what each
+    run's initialisation declares it needs, and every run's scratch baseline."""
     specs = list(dict.fromkeys(specs))
     first: dict = {}
     for s in specs:
-        if s.init != "scratch":
+        needs = INITS.get(s.init).needs
+        if TARGET_BABBLING in needs:
             first[("babble", (s.target, s.seed, s.planar))] = None
-        if s.init.startswith("transfer"):
+        if SOURCE_BABBLING in needs:
             first[("babble", (s.source, s.seed, s.planar))] = None
-            source = s.source_scratch()
-            first[("run", (source,))] = None
+        if SOURCE_SCRATCH in needs:
+            first[("run", (s.source_scratch(),))] = None
         # Every run needs its scratch baseline (the convergence threshold).
         first[("run", (s.scratch(),))] = None
-    rest = [("run", (s,)) for s in specs if s.init != "scratch"]
+    rest = [("run", (s,)) for s in specs if s.init != BASELINE]
     return list(first), rest
 
 

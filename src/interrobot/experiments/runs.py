@@ -1,15 +1,9 @@
-"""One learning run of the paper's protocol, and the shared pieces it is built from.
+"""One learning run of the paper's protocol: a :class:`RunSpec` and :func:`run`.
 
-A run learns a target robot's star over trials from one initialisation:
-
-- ``scratch``: an empty learner;
-- ``random``: the learner trained offline on the target's own motor babbling;
-- ``transfer-pa`` / ``transfer-lpa``: trained offline on a source robot's scratch experience of the
-  same star, mapped into the target's domain by a PCA+PA or LPA map fitted on correspondences.
-
-Runs share pieces: a robot's babbling for a seed, a robot's scratch run of a star (deterministic:
-it needs no seed). A :class:`Store` keeps every piece and every finished run on disk, written
-atomically, so a rerun reuses them and an interrupted one loses nothing finished.
+A run learns a target robot's star over trials from one registered initialisation
+(:mod:`interrobot.experiments.inits`) with one registered learner (:mod:`interrobot.learners`).
+Runs share pieces through the :class:`~interrobot.experiments.store.Store`: a robot's babbling
+for a seed, a robot's scratch run of a star (deterministic: it needs no seed).
 """
 
 from __future__ import annotations
@@ -17,29 +11,22 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
-import numpy as np
-
-from interrobot.control import TrialLog
 from interrobot.exceptions import InvalidParameterError
-from interrobot.learning import (
-    BabblingData,
-    LearningResult,
-    babble,
-    babbling_lines,
-    learn_online,
-    pretrain,
-)
+from interrobot.experiments.inits import INITS
+from interrobot.experiments.store import Store
+from interrobot.learners import LEARNERS, make_learner, save_learner
+from interrobot.learners.base import n_receptive_fields
+from interrobot.learning import LearningResult, learn_online
 from interrobot.robots import get_spec, load_robot
-from interrobot.scenarios import star_spec, star_trajectory
-from interrobot.storage import read_json, save_npz_atomic, write_json
-from interrobot.trajectories import JointTrajectory
+from interrobot.scenarios import star_key, star_trajectory
+from interrobot.storage import write_json
 
-INITS = ("scratch", "random", "transfer-pa", "transfer-lpa")
-LEARNERS = ("lwpr", "rff")
-#: Babbling lines per star (0.6 s each): 2 × 12 × 0.6 s = 14.4 s, 1440 samples per robot.
-BABBLE_LINES = 12
-LINE_TIME = 0.6
+#: The initialisation every other is compared with: its runs set the convergence threshold.
+BASELINE = "scratch"
+
+__all__ = ["BASELINE", "RunSpec", "Store", "run", "scratch_spec"]
 
 
 @dataclass(frozen=True)
@@ -48,14 +35,15 @@ class RunSpec:
 
     target: Robot that learns.
     star: Star number, "1" or "2".
-    init: One of ``INITS``.
+    init: A registered initialisation (``interrobot.experiments.inits.INITS``).
     seed: Seed of everything random in the run (babbling lines, LPA's mixture).
-    source: Source robot (transfer only).
-    latent_dim: Latent dimension d of the transfer map (transfer only).
+    source: Source robot (initialisations that transfer).
+    latent_dim: Latent dimension d of the transfer map (initialisations that transfer).
     n_trials: Online trials.
     n_source_trials: Scratch trials of the source whose samples are transferred.
     planar: Use the 2-D (planar) stars and babbling in the star plane (experiment E3).
-    learner: "lwpr" (the paper's) or "rff" (random-feature RLS).
+    learner: A registered learner (``interrobot.learners.LEARNERS``).
+    options: Settings of the initialisation, as sorted ``(name, value)`` pairs (part of the key).
     """
 
     target: str
@@ -68,16 +56,17 @@ class RunSpec:
     n_source_trials: int = 15
     planar: bool = False
     learner: str = "lwpr"
+    options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        if self.init not in INITS:
-            raise InvalidParameterError(f"init must be one of {INITS}, got {self.init!r}")
-        if self.learner not in LEARNERS:
-            raise InvalidParameterError(f"learner must be one of {LEARNERS}, got {self.learner!r}")
+        # JSON gives lists back: options stay hashable pairs, in one order.
+        object.__setattr__(self, "options", tuple(sorted(tuple(o) for o in self.options)))
+        entry = INITS.get(self.init)  # an unknown name lists the valid ones
+        LEARNERS.get(self.learner)
         if self.star not in ("1", "2"):
             raise InvalidParameterError(f"star must be '1' or '2', got {self.star!r}")
-        get_spec(self.target)  # an unknown robot name lists the valid ones
-        if self.init.startswith("transfer"):
+        get_spec(self.target)
+        if entry.needs_source:
             if self.source is None or self.latent_dim is None:
                 raise InvalidParameterError(
                     f"init {self.init!r} needs a source robot and a latent_dim"
@@ -94,12 +83,16 @@ class RunSpec:
     def key(self) -> str:
         """A readable, unique file name for the run."""
         parts = [self.target, f"star{self.star}", self.init]
-        if self.init.startswith("transfer"):
+        if INITS.get(self.init).needs_source:
             parts += [f"from-{self.source}", f"d{self.latent_dim}", f"src{self.n_source_trials}"]
+        parts += [f"{k}{v}" for k, v in self.options]
         parts += [f"n{self.n_trials}", self.learner, f"seed{self.seed}"]
         if self.planar:
             parts.insert(0, "planar")
         return "_".join(parts)
+
+    def option(self, name: str, default: Any = None) -> Any:
+        return dict(self.options).get(name, default)
 
     def scratch(self) -> RunSpec:
         """The scratch run of the same target and star (the convergence baseline)."""
@@ -116,161 +109,22 @@ def scratch_spec(robot: str, like: RunSpec, n_trials: int | None = None) -> RunS
     return RunSpec(
         target=robot,
         star=like.star,
-        init="scratch",
+        init=BASELINE,
         n_trials=like.n_trials if n_trials is None else n_trials,
         planar=like.planar,
         learner=like.learner,
     )
 
 
-def star_key(robot: str, star: str, planar: bool) -> str:
-    """Registry key of a robot's star: planar tasks use ``p1``/``p2`` where the robot has them
-    (the youbot), else its own stars (the 2-link arm's stars are planar already)."""
-    key = f"p{star}" if planar and f"p{star}" in get_spec(robot).stars else star
-    star_spec(robot, key)  # validates
-    return key
-
-
-def norm_in_for(traj: JointTrajectory) -> np.ndarray:
-    """LWPR input scaling: the range of each input (q, q̇, q̈) over the desired trajectory.
-
-    The task is known before learning, so its range is the "expected range of each input" that
-    the LWPR documentation advises. Inputs that barely move (a joint a planar task leaves still)
-    get a tenth of their group's mean range instead, so they are not blown up.
-    """
-    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
-    span = X.max(axis=0) - X.min(axis=0)
-    n = traj.q.shape[1]
-    out = np.empty_like(span)
-    for g in range(3):
-        s = span[g * n : (g + 1) * n]
-        out[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
-    return out
-
-
-def make_learner(robot: str, traj: JointTrajectory, kind: str = "lwpr"):
-    """The default learner of a robot: LWPR with the paper's Table I settings."""
-    norm_in = norm_in_for(traj)
-    if kind == "lwpr":
-        from interrobot.learners.lwpr import LWPR
-
-        spec = get_spec(robot)
-        return LWPR(init_D=spec.lwpr_init_D, init_alpha=spec.lwpr_init_alpha, norm_in=norm_in)
-    if kind == "rff":
-        from interrobot.learners.rff import RFFRegressor
-
-        return RFFRegressor(n_features=400, length_scale=1.0, ridge=1e-4, norm_in=norm_in)
-    raise InvalidParameterError(f"learner must be one of {LEARNERS}, got {kind!r}")
-
-
-class Store:
-    """Results on disk under ``root``: pieces in ``cache/``, finished runs in ``runs/``."""
-
-    def __init__(self, root: str | os.PathLike) -> None:
-        self.root = os.fspath(root)
-        for sub in ("cache", "runs", "logs"):
-            os.makedirs(os.path.join(self.root, sub), exist_ok=True)
-
-    def path(self, *parts: str) -> str:
-        return os.path.join(self.root, *parts)
-
-    # -- babbling -------------------------------------------------------------------------
-    def babbling_path(self, robot: str, seed: int, planar: bool = False) -> str:
-        return self.path("cache", f"babble_{'planar_' if planar else ''}{robot}_seed{seed}.npz")
-
-    def babbling(self, robot: str, seed: int, planar: bool = False) -> BabblingData:
-        """Motor babbling of ``robot`` near both stars. The lines depend on the seed only, drawn
-        in star coordinates, so two robots with the same seed babble corresponding lines: their
-        samples with equal index are the correspondences (kinematic retargeting)."""
-        path = self.babbling_path(robot, seed, planar)
-        if os.path.exists(path):
-            return BabblingData.load(path)
-        rng = np.random.default_rng([seed, 0xBABB1E])
-        stars = [star_spec(robot, star_key(robot, s, planar)) for s in ("1", "2")]
-        lines = babbling_lines(stars, rng, n_lines=BABBLE_LINES, planar=planar)
-        data = babble(load_robot(robot), stars, lines, line_time=LINE_TIME)
-        data.save(path)
-        return data
-
-    # -- runs -----------------------------------------------------------------------------
-    def result_path(self, spec: RunSpec) -> str:
-        return self.path("runs", spec.key + ".json")
-
-    def has(self, spec: RunSpec) -> bool:
-        return os.path.exists(self.result_path(spec))
-
-    def load(self, spec: RunSpec) -> dict:
-        return read_json(self.result_path(spec))
-
-    def experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
-        """All samples of a finished scratch run (the source's shareable experience)."""
-        path = self.path("cache", "experience_" + spec.key + ".npz")
-        if not os.path.exists(path):
-            run(self, spec)
-        with np.load(path) as f:
-            return f["X"], f["tau"]
-
-    def first_log(self, spec: RunSpec) -> TrialLog:
-        return TrialLog.load(self.path("logs", spec.key + "_first.npz"))
-
-
-def transfer_map(kind: str, latent_dim: int, seed: int):
-    from interrobot.transfer import LocalProcrustes, PCAProcrustes
-
-    if kind == "transfer-pa":
-        return PCAProcrustes(latent_dim=latent_dim)
-    return LocalProcrustes(n_clusters="auto", latent_dim=latent_dim, random_state=seed)
-
-
-def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.ndarray, dict]:
-    """The source's scratch experience mapped into the target's domain, and the map's stats."""
-    from interrobot.transfer.base import resolve_latent_dim
-
-    # Check d against both domains (4·DoF columns each) before any robot is simulated.
-    resolve_latent_dim(
-        spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof
-    )
-    source_scratch = spec.source_scratch()
-    Xs_exp, tau_s = store.experience(source_scratch)
-    per_trial = len(Xs_exp) // source_scratch.n_trials
-    m = per_trial * spec.n_source_trials
-    experience = np.hstack([Xs_exp[:m], tau_s[:m]])
-    bs = store.babbling(spec.source, spec.seed, spec.planar)
-    bt = store.babbling(spec.target, spec.seed, spec.planar)
-    Xs, Xt = bs.full(), bt.full()
-    heldout = _heldout_error(spec, Xs, Xt, bt.session)
-    fmap = transfer_map(spec.init, spec.latent_dim, spec.seed).fit(Xs, Xt)
-    mapped = fmap.transform(experience)
-    n_tgt = Xt.shape[1] // 4  # x = (q, q̇, q̈, τ)
-    stats = {
-        "map_heldout_nmse": heldout,
-        "n_transferred": int(m),
-        "n_correspondences": len(Xs),
-        "source_dof": Xs.shape[1] // 4,
-    }
-    if hasattr(fmap, "n_clusters_"):
-        stats["lpa_n_clusters"] = int(fmap.n_clusters_)
-    return mapped[:, : 3 * n_tgt], mapped[:, 3 * n_tgt :], stats
-
-
-def _heldout_error(spec: RunSpec, Xs: np.ndarray, Xt: np.ndarray, session: np.ndarray) -> float:
-    """Normalised MSE of the map on held-out correspondences: the last sixth of each babbling
-    session (two of its twelve lines) is held out, the rest fits the map."""
-    from interrobot.transfer import normalised_mse
-
-    test = np.zeros(len(Xs), dtype=bool)
-    for s in np.unique(session):
-        idx = np.flatnonzero(session == s)
-        test[idx[-len(idx) // 6 :]] = True
-    fmap = transfer_map(spec.init, spec.latent_dim, spec.seed).fit(Xs[~test], Xt[~test])
-    return float(np.mean(normalised_mse(Xt[test], fmap.transform(Xs[test]))))
-
-
 def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:
     """Do one run (or load it if it is finished) and return its result record.
 
-    ``learner_path``: also save the trained learner there (LWPR's ``.npz`` format, else a
-    pickle); a finished run is redone if that file is missing.
+    Args:
+        store: Where shared pieces and the finished run live.
+        spec: The run.
+        progress: Called as ``progress(trial, metrics)`` after each trial.
+        learner_path: Also save the trained learner there (its own format, else a pickle); a
+            finished run is redone if that file is missing.
     """
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
@@ -278,17 +132,9 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
     traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
     learner = make_learner(spec.target, traj, spec.learner)
     start = time.perf_counter()
-    extra: dict = {}
-    babbling_time = 0.0
-    if spec.init == "random":
-        data = store.babbling(spec.target, spec.seed, spec.planar)
-        pretrain(learner, data.X, data.tau)
-        babbling_time = data.duration
-    elif spec.init.startswith("transfer"):
-        X, tau, extra = transferred_samples(store, spec)
-        pretrain(learner, X, tau)
-        babbling_time = store.babbling(spec.target, spec.seed, spec.planar).duration
+    prepared = INITS.get(spec.init).prepare(store, spec, learner)
     init_time = time.perf_counter() - start
+    learner = prepared.learner
     result: LearningResult = learn_online(
         robot, traj, learner, spec.n_trials, progress=progress, keep_experience=True
     )
@@ -296,39 +142,17 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         "spec": asdict(spec),
         "key": spec.key,
         "trial_length": traj.duration,
-        "babbling_time": babbling_time,
+        "babbling_time": prepared.babbling_time,
         "init_wall_time": init_time,
         "trials": result.rows(),
-        "n_receptive_fields": _n_rfs(learner),
+        "n_receptive_fields": n_receptive_fields(learner),
         "learner": {"class": type(learner).__name__, "params": learner.get_params()},
-        **extra,
+        **prepared.stats,
     }
-    result.first_log.save(store.path("logs", spec.key + "_first.npz"))
-    if spec.init == "scratch":
-        save_npz_atomic(
-            store.path("cache", "experience_" + spec.key + ".npz"),
-            X=result.experience_X,
-            tau=result.experience_y,
-        )
+    result.first_log.save(store.first_log_path(spec))
+    if spec.init == BASELINE:
+        store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:
         save_learner(learner, learner_path)
     write_json(store.result_path(spec), record)  # last: its presence means "finished"
     return record
-
-
-def save_learner(learner, path: str) -> None:
-    """LWPR models use their documented ``.npz`` format; other learners are pickled."""
-    if hasattr(learner, "save"):
-        learner.save(path)
-        return
-    import pickle
-
-    from interrobot.storage import atomic_path
-
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        pickle.dump(learner, f)
-
-
-def _n_rfs(learner) -> list[int] | None:
-    n = getattr(learner, "n_receptive_fields_", None)
-    return None if n is None else [int(v) for v in np.atleast_1d(n)]

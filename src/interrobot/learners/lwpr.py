@@ -683,3 +683,10 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
         raise InvalidParameterError(f"{msg}; got {value!r}")
     p["init_alpha"] = np.ascontiguousarray(A)
     return p
+
+
+def default_lwpr(spec, traj) -> LWPR:
+    """LWPR with the paper's Table I settings of the robot, inputs scaled by the task's ranges."""
+    from interrobot.learners.base import norm_in_for
+
+    return LWPR(init_D=spec.lwpr_init_D, init_alpha=spec.lwpr_init_alpha, norm_in=norm_in_for(traj))

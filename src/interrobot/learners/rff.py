@@ -112,3 +112,10 @@ class RFFRegressor(RegressorMixin, BaseEstimator):
         X = self._check_X(X)
         out = self._features(X) @ self.coef_
         return out[:, 0] if self.single_output_ else out
+
+
+def default_rff(spec, traj) -> RFFRegressor:
+    """400 random features, length scale 1 on inputs scaled by the task's ranges (untuned)."""
+    from interrobot.learners.base import norm_in_for
+
+    return RFFRegressor(n_features=400, length_scale=1.0, ridge=1e-4, norm_in=norm_in_for(traj))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from interrobot.exceptions import UnknownRobotError
 from interrobot.robots.robot import Robot, StepResult
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
 
@@ -22,19 +21,14 @@ def robot_names() -> list[str]:
     """Names of the robots in the registry."""
     from interrobot.robots.registry import ROBOTS
 
-    return list(ROBOTS)
+    return ROBOTS.names()
 
 
 def get_spec(name: str) -> RobotSpec:
     """The registry entry of a robot; an unknown name lists the valid ones."""
     from interrobot.robots.registry import ROBOTS
 
-    try:
-        return ROBOTS[name]
-    except KeyError:
-        raise UnknownRobotError(
-            f"unknown robot {name!r}; valid robots are: {', '.join(ROBOTS)}"
-        ) from None
+    return ROBOTS.get(name)
 
 
 def load_robot(name: str, **kwargs) -> Robot:

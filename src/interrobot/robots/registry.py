@@ -1,4 +1,5 @@
-"""The paper's four robots: MJCF files, Table I settings, home postures and star tasks.
+"""The paper's four robots: MJCF files, Table I settings and star tasks (each home posture is its
+MJCF's ``home`` keyframe).
 
 Every number and its source is in ``docs/robots.md`` (one robot card per robot). Star centres are
 in the robot's base frame (= the MuJoCo world frame of its model) [m]; ``rotation`` has the two
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from interrobot.exceptions import UnknownRobotError
+from interrobot.registry import Registry
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
 
 __all__ = ["ROBOTS", "plane_rotation"]
@@ -40,15 +43,14 @@ _XZ = plane_rotation((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
 
 _LIGHT_PID = PIDGains(p=5.0, i=0.01, d=0.1)
 
-ROBOTS: dict[str, RobotSpec] = {
-    "youbot": RobotSpec(
+_PAPER_ROBOTS = (
+    RobotSpec(
         name="youbot",
         xml="youbot.xml",
         ee_site="ee",
         pid=PIDGains(p=100.0, i=0.01, d=2.0),
         lwpr_init_D=30.0,
         lwpr_init_alpha=0.01,
-        home=(0.0, 0.2, 1.2, 0.8, 0.0),
         stars={
             # Star 1: vertical plane facing the arm, elbow bent, ~0.28 m in front of J2.
             "1": StarSpec(center=(0.30, 0.0, 0.25), rotation=_YZ, ray_length=0.10),
@@ -65,14 +67,13 @@ ROBOTS: dict[str, RobotSpec] = {
         posture_weight=0.0,
         description="KUKA youBot arm, 5 DoF, 5.2 kg moving, 100 N·m limit",
     ),
-    "pincher": RobotSpec(
+    RobotSpec(
         name="pincher",
         xml="pincher.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
         lwpr_init_D=30.0,
         lwpr_init_alpha=1.1,
-        home=(0.0, 0.4, 1.2, 0.7),
         stars={
             "1": StarSpec(center=(0.18, 0.0, 0.12), rotation=_YZ, ray_length=0.045),
             "2": StarSpec(center=(0.22, 0.05, 0.05), rotation=_XZ, ray_length=0.045),
@@ -80,28 +81,26 @@ ROBOTS: dict[str, RobotSpec] = {
         posture_weight=0.0,
         description="PhantomX Pincher arm, 4 DoF, 0.31 kg moving, 2.5 N·m limit",
     ),
-    "arm3": RobotSpec(
+    RobotSpec(
         name="arm3",
         xml="arm3.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
         lwpr_init_D=30.0,
         lwpr_init_alpha=0.001,
-        home=(0.0, 0.6, 1.0),
         stars={
             "1": StarSpec(center=(0.30, 0.0, 0.35), rotation=_YZ, ray_length=0.10),
             "2": StarSpec(center=(0.40, 0.10, 0.15), rotation=_XZ, ray_length=0.10),
         },
         description="custom 3-DoF arm (yaw, pitch, pitch), 0.9 kg moving, 40 N·m limit",
     ),
-    "planar2": RobotSpec(
+    RobotSpec(
         name="planar2",
         xml="planar2.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
         lwpr_init_D=30.0,
         lwpr_init_alpha=0.001,
-        home=(0.5, 1.4),
         stars={
             "1": StarSpec(
                 center=(0.25, 0.0, 0.30), rotation=_XZ, ray_length=0.10, half_ray_time=0.5
@@ -112,4 +111,9 @@ ROBOTS: dict[str, RobotSpec] = {
         },
         description="custom 2-link arm in the vertical x-z plane, 0.35 kg moving, 40 N·m limit",
     ),
-}
+)
+
+#: The robots by name. A new robot is its MJCF in ``assets/`` plus one ``ROBOTS.add`` line.
+ROBOTS: Registry[RobotSpec] = Registry("robot", UnknownRobotError)
+for _spec in _PAPER_ROBOTS:
+    ROBOTS.add(_spec.name, _spec)

@@ -53,8 +53,8 @@ class Robot:
             actuators' ``ctrlrange``.
         control_dt: Control period [s]: the rate of feed-forward prediction and learning updates.
         name: A name for messages.
-        home: Nominal posture [rad], the IK seed and posture target; ``None`` uses the middle of
-            the joint ranges.
+        home: Nominal posture [rad], the IK seed and posture target; ``None`` reads the model's
+            ``home`` keyframe, else uses the middle of the joint ranges.
         posture_weight: Weight of the IK null-space posture term (redundant arms).
     """
 
@@ -143,7 +143,6 @@ class Robot:
             ee_site=spec.ee_site,
             pid=spec.pid,
             name=spec.name,
-            home=np.asarray(spec.home, dtype=float),
             **kwargs,
         )
 
@@ -215,6 +214,10 @@ class Robot:
 
     def _resolve_home(self, home) -> np.ndarray:
         if home is None:
+            # The MJCF's keyframe is the one source of a model's home (as in Menagerie).
+            key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+            if key >= 0:
+                return self.model.key_qpos[key].copy()
             return 0.5 * (self.q_lower + self.q_upper)
         home = np.asarray(home, dtype=float)
         if home.shape != (self.n_dof,):

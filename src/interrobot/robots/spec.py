@@ -60,7 +60,6 @@ class RobotSpec:
     pid: PID gains of the paper's Table I.
     lwpr_init_D: LWPR ``init_D`` of Table I (scalar: r·I).
     lwpr_init_alpha: LWPR ``init_alpha`` of Table I.
-    home: A nominal joint posture near the stars [rad], the IK seed and posture target.
     stars: Star tasks by key: "1" and "2" (Star 1 / Star 2); the youbot also has "p1" and "p2",
         its stars in the vertical x-z plane through its base for experiment E3 (planar2's own
         "1" and "2" lie in its plane).
@@ -75,7 +74,6 @@ class RobotSpec:
     pid: PIDGains
     lwpr_init_D: float
     lwpr_init_alpha: float
-    home: tuple[float, ...]
     stars: dict[str, StarSpec] = field(default_factory=dict)
     posture_weight: float = 0.0
     description: str = ""

@@ -10,11 +10,14 @@ hyper-parameters, validation happens in :meth:`TransferMap.fit`, learned attribu
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from sklearn.base import BaseEstimator
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.registry import Registry
 
 # A column whose standard deviation is below this fraction of max(1, |mean|) is treated as constant.
 CONSTANT_RTOL = 1e-10
@@ -167,3 +170,22 @@ class TransferMap(BaseEstimator, ABC):
             raise NotFittedError(
                 f"this {type(self).__name__} is not fitted yet; call fit(X_source, X_target) first"
             )
+
+
+@dataclass(frozen=True)
+class MapEntry:
+    """A registered transfer map.
+
+    factory: ``(latent_dim, seed) -> TransferMap`` with the map's default settings.
+    label: Short name for figures and tables ("PA", "LPA").
+    description: One line for ``--help``.
+    """
+
+    factory: Callable[[int, int], TransferMap]
+    label: str
+    description: str = ""
+
+
+#: Maps by name. Every map ``m`` also gives the initialisation ``transfer-m``
+#: (:mod:`interrobot.experiments.inits`).
+MAPS: Registry[MapEntry] = Registry("transfer map")

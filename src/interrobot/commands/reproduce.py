@@ -1,0 +1,95 @@
+"""``interrobot reproduce``: rerun the registered experiments over seeds, with a report."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+import time
+
+from interrobot.commands._common import add_learning, add_source_trials, check_trials
+from interrobot.exceptions import InvalidParameterError
+
+
+def add_parser(sub) -> None:
+    from interrobot.experiments.registry import experiment_names
+
+    names = experiment_names()
+    p = sub.add_parser(
+        "reproduce",
+        help=f"rerun the paper's experiments ({', '.join(names)}): Table II, figures, a report",
+        description=(
+            "Run the grid of the named experiments (default: all) over seeds, reusing what runs "
+            "share (babbling, correspondences, scratch runs) and every finished run in "
+            "OUT/store: an interrupted run continues where it stopped. Writes report.md (claim "
+            "by claim), Table II and the other tables as CSV, and the figures to OUT. --quick "
+            "runs the headline result only: E1 with the youbot as target, both stars, one seed."
+        ),
+    )
+    p.add_argument(
+        "experiments", nargs="*", metavar="EXPERIMENT", help=f"{' '.join(names)} (default: all)"
+    )
+    p.add_argument("--quick", action="store_true", help="headline result only (E1, youbot)")
+    p.add_argument(
+        "--seeds", type=int, default=None, help="number of seeds (default 5; 1 with --quick)"
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=max(1, min(2, os.cpu_count() or 1)),
+        help="local worker processes (default: 2 or the number of cores)",
+    )
+    p.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster: a scheduler address, or 'local[:N]' for a local one",
+    )
+    add_learning(p)
+    add_source_trials(p)
+    p.add_argument("--out", default="results/reproduce", help="output folder")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from interrobot.experiments.registry import get_experiments
+    from interrobot.experiments.report import write_report
+    from interrobot.experiments.runner import run_grid
+    from interrobot.experiments.store import Store
+
+    check_trials(args)
+    experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
+    n_seeds = args.seeds if args.seeds is not None else (1 if args.quick else 5)
+    if n_seeds < 1:
+        raise InvalidParameterError(f"--seeds must be >= 1, got {n_seeds}")
+    seeds = tuple(range(n_seeds))
+    grid = dict(
+        quick=args.quick,
+        n_trials=args.trials,
+        n_source_trials=args.source_trials,
+        learner=args.learner,
+    )
+    specs = list(dict.fromkeys(s for e in experiments for s in e.runs(seeds, **grid)))
+    root = os.path.join(args.out, "store")
+    print(
+        f"{len(specs)} runs ({', '.join(e.name for e in experiments)}; seeds {list(seeds)}), "
+        f"results in {args.out}; finished runs in {root} are reused"
+    )
+    store = Store(root)
+    n_computed = sum(not store.has(s) for s in specs)
+    start = time.perf_counter()
+    records = run_grid(root, specs, workers=args.workers, dask_address=args.dask)
+    wall = time.perf_counter() - start
+    report = write_report(
+        store,
+        experiments,
+        records,
+        args.out,
+        command="interrobot " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+        wall_time=wall,
+        seeds=seeds,
+        n_computed=n_computed,
+    )
+    print(f"done in {wall / 60:.1f} min; report: {report}")
+    return 0

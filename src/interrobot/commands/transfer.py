@@ -1,0 +1,94 @@
+"""``interrobot transfer``: learn a target's star initialised with a source's mapped
+experience."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from interrobot.commands._common import (
+    add_cache,
+    add_learning,
+    add_seed_out,
+    add_source_trials,
+    add_star,
+    check_trials,
+    learn_and_report,
+)
+
+
+def add_parser(sub) -> None:
+    from interrobot.transfer import MAPS
+
+    p = sub.add_parser(
+        "transfer",
+        help="learn a target robot's star initialised with a source robot's mapped experience",
+        description=(
+            "Knowledge transfer (paper IV): fit a transfer map on correspondences, map the "
+            "source's scratch experience of the same star into the target's domain, train the "
+            "target's learner on it offline, then learn online as 'learn' does. Also writes the "
+            "map's held-out reconstruction error and transferred_joints.png (the paper's "
+            "Fig. 6b)."
+        ),
+    )
+    p.add_argument("--source", required=True, help="source robot")
+    p.add_argument("--target", required=True, help="target robot")
+    add_star(p)
+    p.add_argument(
+        "--map",
+        choices=MAPS.names(),
+        default="pa",
+        help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
+    )
+    p.add_argument("--latent-dim", type=int, default=16, help="latent dimension d (default 16)")
+    add_source_trials(p)
+    add_learning(p)
+    add_seed_out(p, "results/transfer")
+    add_cache(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from interrobot.experiments.runs import RunSpec
+
+    check_trials(args)
+    spec = RunSpec(
+        target=args.target,
+        star=args.star,
+        init=f"transfer-{args.map}",
+        seed=args.seed,
+        source=args.source,
+        latent_dim=args.latent_dim,
+        n_trials=args.trials,
+        n_source_trials=args.source_trials,
+        learner=args.learner,
+    )
+    desc = f"{args.target} star {args.star} {spec.init} from {args.source}"
+    summary = learn_and_report(
+        args, spec, desc, lambda store, record: _map_outputs(args, spec, store)
+    )
+    print(
+        "map held-out reconstruction error (normalised MSE, mean over target dimensions): "
+        f"{summary['map_heldout_nmse']:.3f}"
+        + (f"; LPA clusters: {summary['lpa_n_clusters']}" if "lpa_n_clusters" in summary else "")
+    )
+    return 0
+
+
+def _map_outputs(args, spec, store) -> dict:
+    """transferred_joints.png (Fig. 6b), and the map's statistics for config.json."""
+    from interrobot.experiments.inits import transferred_samples
+    from interrobot.plotting import plot_transferred_joints
+
+    X_hat, _, stats = transferred_samples(store, spec)
+    n = X_hat.shape[1] // 3
+    X_real, _ = store.experience(spec.scratch())
+    per_trial = len(X_real) // spec.scratch().n_trials
+    plot_transferred_joints(
+        X_real[-per_trial:, :n],
+        X_hat[-per_trial:, :n],
+        os.path.join(args.out, "transferred_joints.png"),
+        title=f"{args.source} -> {args.target} ({args.map.upper()}, d={args.latent_dim}), "
+        f"star {args.star}",
+    )
+    return stats

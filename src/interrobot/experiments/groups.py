@@ -1,0 +1,105 @@
+"""Run records grouped into cells — (target, star, init, source, d, planar) over seeds — and the
+convergence of each cell against its scratch baseline. Tables, figures and claims read these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from interrobot.experiments.metrics import convergence_threshold, trials_to_converge
+
+Groups = dict[tuple, "Group"]
+
+
+@dataclass
+class Group:
+    """The runs of one (target, star, init, source, d, planar) cell over seeds."""
+
+    target: str
+    star: str
+    init: str
+    source: str | None
+    latent_dim: int | None
+    planar: bool
+    records: list[dict]
+
+    @property
+    def errors(self) -> np.ndarray:
+        """(n_seeds, n_trials) end-effector RMS errors [m]."""
+        return np.array([[t["ee_rms"] for t in r["trials"]] for r in self.records])
+
+    @property
+    def n_trials(self) -> int:
+        return self.errors.shape[1]
+
+    @property
+    def trial_length(self) -> float:
+        return self.records[0]["trial_length"]
+
+    @property
+    def babbling_time(self) -> float:
+        return self.records[0]["babbling_time"]
+
+
+def group_records(records: list[dict]) -> Groups:
+    groups: Groups = {}
+    for r in records:
+        s = r["spec"]
+        key = (s["target"], s["star"], s["init"], s["source"], s["latent_dim"], s["planar"])
+        if key not in groups:
+            groups[key] = Group(*key, records=[])
+        groups[key].records.append(r)
+    return groups
+
+
+def scratch_group(groups: Groups, target: str, star: str, planar: bool) -> Group:
+    from interrobot.experiments.runs import BASELINE
+
+    return groups[(target, star, BASELINE, None, None, planar)]
+
+
+def find_group(groups: Groups, target, star, init, planar=False, source=None, d=None):
+    """The cell of (target, star, init); ``source`` and ``d`` narrow transfer cells (None: any).
+    Returns None when the grid has no such cell."""
+    for g in groups.values():
+        if (
+            (g.target, g.star, g.init, g.planar) == (target, star, init, planar)
+            and (source is None or g.source == source)
+            and (d is None or g.latent_dim == d)
+        ):
+            return g
+    return None
+
+
+def convergence(group: Group, scratch: Group, factor: float = 1.1) -> list[int | None]:
+    """Trials to converge of every seed of a group, with the scratch run's threshold."""
+    theta = convergence_threshold(scratch.errors[0], factor)
+    return [trials_to_converge(e, theta) for e in group.errors]
+
+
+def trials_per_seed(groups: Groups, group: Group, factor: float = 1.1) -> np.ndarray:
+    """Trials to converge per seed, a run that did not converge counting its number of trials."""
+    scratch = scratch_group(groups, group.target, group.star, group.planar)
+    conv = convergence(group, scratch, factor)
+    return np.array([group.n_trials if c is None else c for c in conv], dtype=float)
+
+
+def mean_trials(values: list[int | None], max_trials: int) -> tuple[float, float, int]:
+    """Mean and s.d. over seeds, counting a non-converged run as max_trials (a lower bound),
+    and how many did not converge."""
+    v = np.array([max_trials if x is None else x for x in values], dtype=float)
+    return float(v.mean()), float(v.std()), sum(x is None for x in values)
+
+
+def fmt_trials(mean: float, sd: float, n_fail: int, n: int) -> str:
+    text = f"{mean:.1f}" if n > 1 else f"{mean:.0f}"
+    if n > 1:
+        text += f" ± {sd:.1f}"
+    if n_fail:
+        text = (">" if n_fail == n else "≥") + text
+    return text
+
+
+def fmt_pm(a: np.ndarray, n: int) -> str:
+    return f"{a.mean():.2f}" + (f" ± {a.std():.2f}" if n > 1 else "")

@@ -1,0 +1,79 @@
+"""The outputs of one learning run, as ``learn`` and ``transfer`` write them: per-trial CSV,
+learning curve, and a configuration with the convergence analysis (callable from the library)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from interrobot.experiments.metrics import (
+    THRESHOLD_FACTORS,
+    convergence_threshold,
+    format_trials,
+    trials_to_converge,
+)
+from interrobot.experiments.runs import BASELINE, RunSpec
+from interrobot.storage import write_csv, write_json
+
+
+def summarise_run(record: dict, scratch_record: dict, extra: dict | None = None) -> dict:
+    """Convergence of a run against its scratch baseline, with the threshold's sensitivity.
+
+    Args:
+        record: The run's record (:func:`interrobot.experiments.runs.run`).
+        scratch_record: The record of the scratch run of the same target and star.
+        extra: More fields for the summary (e.g. the map's statistics).
+    """
+    errors = np.array([t["ee_rms"] for t in record["trials"]])
+    scratch_errors = np.array([t["ee_rms"] for t in scratch_record["trials"]])
+    threshold = convergence_threshold(scratch_errors)
+    return {
+        "run": record["spec"],
+        "threshold_m": threshold,
+        "trials_to_converge": trials_to_converge(errors, threshold),
+        "trials_to_converge_by_threshold_factor": {
+            f"{f:g}": trials_to_converge(errors, convergence_threshold(scratch_errors, f))
+            for f in THRESHOLD_FACTORS
+        },
+        "first_trial_error_m": float(errors[0]),
+        "final_error_m": float(errors[-1]),
+        "babbling_time_s": record["babbling_time"],
+        "trial_length_s": record["trial_length"],
+        "n_receptive_fields": record.get("n_receptive_fields"),
+        "learner": record.get("learner"),
+        **(extra or {}),
+    }
+
+
+def write_run_outputs(
+    out: str, spec: RunSpec, record: dict, scratch_record: dict, extra: dict | None = None
+) -> dict:
+    """metrics.csv, learning_curve.png and config.json of a run into ``out``; returns the
+    summary written to config.json."""
+    from interrobot.plotting import plot_learning_curves
+
+    summary = summarise_run(record, scratch_record, extra)
+    write_csv(os.path.join(out, "metrics.csv"), record["trials"])
+    curves = {spec.init: np.array([t["ee_rms"] for t in record["trials"]])}
+    if spec.init != BASELINE:
+        curves = {BASELINE: np.array([t["ee_rms"] for t in scratch_record["trials"]]), **curves}
+    plot_learning_curves(
+        curves,
+        os.path.join(out, "learning_curve.png"),
+        threshold=summary["threshold_m"],
+        title=f"{spec.target}, star {spec.star}",
+    )
+    write_json(os.path.join(out, "config.json"), summary)
+    return summary
+
+
+def describe(spec: RunSpec, summary: dict) -> str:
+    """One line: first and last trial error and convergence."""
+    return (
+        f"{spec.target} star {spec.star} {spec.init}: trial 1 "
+        f"{summary['first_trial_error_m'] * 1e3:.2f} mm, trial {spec.n_trials} "
+        f"{summary['final_error_m'] * 1e3:.2f} mm; converged at trial "
+        f"{format_trials(summary['trials_to_converge'], spec.n_trials)} (threshold "
+        f"{summary['threshold_m'] * 1e3:.2f} mm = 1.1 x median of the last 5 scratch trials)"
+    )
