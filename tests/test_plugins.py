@@ -11,7 +11,7 @@ import pytest
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.experiments.claims import claim
-from interrobot.experiments.inits import INITS, Initialisation, Prepared, TARGET_BABBLING
+from interrobot.experiments.inits import INITS, TARGET_BABBLING, Initialisation, Prepared
 from interrobot.experiments.registry import EXPERIMENTS, Experiment, get_experiments
 from interrobot.experiments.report import write_report
 from interrobot.experiments.runner import run_grid

@@ -9,7 +9,7 @@ measured sample (q, q̇, mean q̈, mean τ) so that a learner can update itself 
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
@@ -127,10 +127,24 @@ class TrialLog:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> TrialLog:
-        with np.load(path) as f:
-            kw = {k: f[k] for k in f.files}
-        kw["n_done"] = int(kw["n_done"])
-        kw["message"] = str(kw["message"])
+        """Read a log written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
+        from interrobot.exceptions import CorruptFileError
+        from interrobot.storage import load_npz_checked
+
+        names = [f.name for f in fields(cls)]
+        kw = load_npz_checked(path, names)
+        try:
+            kw = {k: kw[k] for k in names}
+            kw["n_done"] = int(kw["n_done"])
+            kw["message"] = str(kw["message"])
+            n = len(kw["tau"])
+            shapes_ok = all(len(kw[k]) == n + 1 for k in ("t", "q_d", "q", "x_d", "x_ee")) and (
+                0 <= kw["n_done"] <= n
+            )
+        except (TypeError, ValueError):
+            shapes_ok = False
+        if not shapes_ok:
+            raise CorruptFileError(f"{path}: trial-log arrays of inconsistent shape")
         return cls(**kw)
 
 

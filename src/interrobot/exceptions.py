@@ -41,3 +41,7 @@ class SimulationDivergedError(InterrobotError):
 class NotFittedError(InterrobotError, SklearnNotFittedError):
     """A model was used before it was fitted (also scikit-learn's NotFittedError, so sklearn's
     tools recognise it)."""
+
+
+class CorruptFileError(InterrobotError):
+    """A stored file is unreadable, truncated, edited or does not match what it should hold."""

@@ -172,8 +172,24 @@ class BabblingData:
 
     @classmethod
     def load(cls, path) -> BabblingData:
-        with np.load(path) as f:
-            return cls(f["X"], f["tau"], f["x_ee"], f["session"])
+        """Read a file written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
+        from interrobot.exceptions import CorruptFileError
+        from interrobot.storage import load_npz_checked
+
+        a = load_npz_checked(path, ("X", "tau", "x_ee", "session"))
+        m = len(a["X"])
+        ok = (
+            a["X"].ndim == 2
+            and a["X"].shape[1] % 3 == 0
+            and a["tau"].shape == (m, a["X"].shape[1] // 3)
+            and a["x_ee"].shape == (m, 3)
+            and a["session"].shape == (m,)
+            and m > 0
+            and all(np.isfinite(a[k]).all() for k in ("X", "tau", "x_ee"))
+        )
+        if not ok:
+            raise CorruptFileError(f"{path}: babbling arrays of inconsistent shape or non-finite")
+        return cls(a["X"], a["tau"], a["x_ee"], a["session"])
 
 
 def babbling_lines(

@@ -1,15 +1,25 @@
-"""Writing results: every file is written to a temporary name and renamed into place, so an
-interrupted run never leaves a half-written file behind."""
+"""Writing and reading results safely.
+
+Every file is written to a temporary name and renamed into place, so an interrupted run never
+leaves a half-written file behind. Run records (JSON) and arrays (``.npz``) carry a SHA-256 of
+their content, and the readers here verify it: a truncated, edited or foreign file raises
+:class:`~interrobot.exceptions.CorruptFileError` (one line naming the file and the problem),
+never a traceback from the zip or JSON parser.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import json
 import os
+import zipfile
 from collections.abc import Iterator, Sequence
 
 import numpy as np
+
+from interrobot.exceptions import CorruptFileError
 
 
 @contextlib.contextmanager
@@ -26,10 +36,58 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[str]:
             os.remove(tmp)
 
 
+#: Name of the checksum array inside an ``.npz`` written by :func:`save_npz_atomic`.
+NPZ_CHECKSUM = "__sha256__"
+#: Name of the checksum field of a record written by :func:`write_record`.
+RECORD_CHECKSUM = "sha256"
+
+
+def npz_checksum(arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 over every array's name, dtype, shape and bytes (in name order)."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def save_npz_atomic(path: str | os.PathLike, **arrays) -> None:
-    """``np.savez`` (uncompressed, standard NumPy format), atomically."""
+    """``np.savez`` (uncompressed, standard NumPy format) with a checksum array, atomically."""
+    arrays = {k: np.asarray(v) for k, v in arrays.items()}
     with atomic_path(path, ".npz") as tmp:
-        np.savez(tmp, **arrays)
+        np.savez(tmp, **arrays, **{NPZ_CHECKSUM: np.array(npz_checksum(arrays))})
+
+
+def load_npz_checked(
+    path: str | os.PathLike, required: Sequence[str] = ()
+) -> dict[str, np.ndarray]:
+    """All arrays of an ``.npz``, its checksum verified when it has one and ``required`` names
+    present; the checksum array itself is not returned.
+
+    Raises:
+        CorruptFileError: unreadable, truncated, foreign, edited or missing an array.
+    """
+    path = os.fspath(path)
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            arrays = {k: f[k] for k in f.files}
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise CorruptFileError(f"{path}: not a readable .npz archive ({_why(exc)})") from None
+    stored = arrays.pop(NPZ_CHECKSUM, None)
+    if stored is not None and str(stored) != npz_checksum(arrays):
+        raise CorruptFileError(f"{path}: checksum mismatch (the file was changed after writing)")
+    missing = [k for k in required if k not in arrays]
+    if missing:
+        raise CorruptFileError(f"{path}: missing array(s) {', '.join(missing)}")
+    return arrays
+
+
+def _why(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 def _json_default(o):
@@ -49,6 +107,38 @@ def write_json(path: str | os.PathLike, obj) -> None:
 def read_json(path: str | os.PathLike):
     with open(path) as f:
         return json.load(f)
+
+
+def _record_digest(obj: dict) -> str:
+    body = {k: v for k, v in obj.items() if k != RECORD_CHECKSUM}
+    text = json.dumps(body, sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def write_record(path: str | os.PathLike, obj: dict) -> None:
+    """A JSON record with a SHA-256 of its content, atomically."""
+    write_json(path, {**obj, RECORD_CHECKSUM: _record_digest(obj)})
+
+
+def read_record(path: str | os.PathLike) -> dict:
+    """A record written by :func:`write_record`, its checksum verified (a record without one, as
+    0.1.0 wrote them, is returned as read).
+
+    Raises:
+        CorruptFileError: unreadable, not a JSON object, or changed after writing.
+    """
+    path = os.fspath(path)
+    try:
+        obj = read_json(path)
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise CorruptFileError(f"{path}: not a readable JSON record ({_why(exc)})") from None
+    if not isinstance(obj, dict):
+        raise CorruptFileError(f"{path}: a record must be a JSON object, got {type(obj).__name__}")
+    if RECORD_CHECKSUM in obj and obj[RECORD_CHECKSUM] != _record_digest(obj):
+        raise CorruptFileError(f"{path}: checksum mismatch (the record was changed after writing)")
+    return obj
 
 
 def write_csv(path: str | os.PathLike, rows: Sequence[dict]) -> None:

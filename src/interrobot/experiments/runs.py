@@ -21,7 +21,7 @@ from interrobot.learners.base import n_receptive_fields
 from interrobot.learning import LearningResult, learn_online
 from interrobot.robots import get_spec, load_robot
 from interrobot.scenarios import star_key, star_trajectory
-from interrobot.storage import write_json
+from interrobot.storage import write_record
 
 #: The initialisation every other is compared with: its runs set the convergence threshold.
 BASELINE = "scratch"
@@ -154,5 +154,5 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:
         save_learner(learner, learner_path)
-    write_json(store.result_path(spec), record)  # last: its presence means "finished"
+    write_record(store.result_path(spec), record)  # last: its presence means "finished"
     return record

@@ -4,20 +4,27 @@ A :class:`Store` keeps each robot's babbling for a seed, each scratch run's expe
 samples a transfer run maps), each run's first-trial log and each finished run's record. A rerun
 reuses them, and an interrupted one loses nothing finished: every file is written to a temporary
 name and renamed into place, the run record last (its presence means "finished").
+
+Everything read back is verified — checksum, schema, shapes, the trial count against the spec —
+and a file that fails is reported in one line (a :class:`CorruptStoreWarning`) and recomputed,
+never used (``docs/reliability.md``).
 """
 
 from __future__ import annotations
 
+import math
 import os
+import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from interrobot.control import TrialLog
+from interrobot.exceptions import CorruptFileError
 from interrobot.learning import BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_spec
-from interrobot.storage import read_json, save_npz_atomic
+from interrobot.storage import load_npz_checked, read_record, save_npz_atomic
 
 if TYPE_CHECKING:
     from interrobot.experiments.runs import RunSpec
@@ -27,14 +34,32 @@ BABBLE_LINES = 12
 LINE_TIME = 0.6
 
 
+class CorruptStoreWarning(UserWarning):
+    """A store file failed verification; it is recomputed."""
+
+
+#: Fields every trial row of a run record has (numbers).
+TRIAL_FIELDS = ("ee_rms", "joint_rms", "peak_torque_ratio", "wall_time")
+
+
 class Store:
     """Results on disk under ``root``: pieces in ``cache/``, finished runs in ``runs/``, first-trial
     logs in ``logs/``."""
 
     def __init__(self, root: str | os.PathLike) -> None:
+        # Folders are made by the first write, so a command refused before any work leaves none.
         self.root = os.fspath(root)
-        for sub in ("cache", "runs", "logs"):
-            os.makedirs(os.path.join(self.root, sub), exist_ok=True)
+        self._reported: set[str] = set()
+
+    def _corrupt(self, path: str, why: str) -> None:
+        """Report a file that failed verification once, and move it aside (it is recomputed)."""
+        if path not in self._reported:
+            self._reported.add(path)
+            warnings.warn(f"{why}; recomputing it", CorruptStoreWarning, stacklevel=3)
+        try:
+            os.replace(path, path + ".corrupt")
+        except OSError:
+            pass
 
     def path(self, *parts: str) -> str:
         return os.path.join(self.root, *parts)
@@ -49,7 +74,10 @@ class Store:
         samples with equal index are the correspondences (kinematic retargeting)."""
         path = self.babbling_path(robot, seed, planar)
         if os.path.exists(path):
-            return BabblingData.load(path)
+            try:
+                return BabblingData.load(path)
+            except CorruptFileError as exc:
+                self._corrupt(path, str(exc))
         rng = np.random.default_rng([seed, 0xBABB1E])
         stars = [star_spec(robot, star_key(robot, s, planar)) for s in ("1", "2")]
         lines = babbling_lines(stars, rng, n_lines=BABBLE_LINES, planar=planar)
@@ -61,11 +89,37 @@ class Store:
     def result_path(self, spec: RunSpec) -> str:
         return self.path("runs", spec.key + ".json")
 
+    def record(self, spec: RunSpec) -> dict | None:
+        """The verified record of a finished run, or None (missing, or reported and set aside:
+        the run is then redone). A run counts as finished only with its first-trial log (and,
+        for a scratch run, its experience) intact."""
+        path = self.result_path(spec)
+        if not os.path.exists(path):
+            return None
+        try:
+            rec = read_record(path)
+            _check_record(rec, spec, path)
+            TrialLog.load(self.first_log_path(spec))
+            if spec.init == "scratch":
+                self._load_experience(spec)
+        except FileNotFoundError as exc:
+            self._corrupt(
+                path, f"{path}: finished run without its {os.path.basename(exc.filename)}"
+            )
+            return None
+        except CorruptFileError as exc:
+            self._corrupt(path, str(exc))
+            return None
+        return rec
+
     def has(self, spec: RunSpec) -> bool:
-        return os.path.exists(self.result_path(spec))
+        return self.record(spec) is not None
 
     def load(self, spec: RunSpec) -> dict:
-        return read_json(self.result_path(spec))
+        rec = self.record(spec)
+        if rec is None:
+            raise CorruptFileError(f"{self.result_path(spec)}: no valid record of this run")
+        return rec
 
     def experience_path(self, spec: RunSpec) -> str:
         return self.path("cache", "experience_" + spec.key + ".npz")
@@ -76,16 +130,53 @@ class Store:
     def experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
         """All samples of a finished scratch run (the source's shareable experience); the run is
         done first if it is not in the store."""
-        path = self.experience_path(spec)
-        if not os.path.exists(path):
-            from interrobot.experiments.runs import run
+        from interrobot.experiments.runs import run
 
+        if not self.has(spec):
             run(self, spec)
-        with np.load(path) as f:
-            return f["X"], f["tau"]
+        return self._load_experience(spec)
+
+    def _load_experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
+        path = self.experience_path(spec)
+        a = load_npz_checked(path, ("X", "tau"))
+        X, tau = a["X"], a["tau"]
+        ok = X.ndim == 2 and tau.ndim == 2 and len(X) == len(tau) and X.shape[1] == 3 * tau.shape[1]
+        if (
+            not ok
+            or len(X) % spec.n_trials
+            or not (np.isfinite(X).all() and np.isfinite(tau).all())
+        ):
+            raise CorruptFileError(f"{path}: experience arrays of inconsistent shape or non-finite")
+        return X, tau
 
     def first_log_path(self, spec: RunSpec) -> str:
         return self.path("logs", spec.key + "_first.npz")
 
     def first_log(self, spec: RunSpec) -> TrialLog:
         return TrialLog.load(self.first_log_path(spec))
+
+
+def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
+    """The record belongs to ``spec`` and has one row per trial of it, with numbers."""
+    from interrobot.experiments.runs import RunSpec
+
+    try:
+        same = RunSpec(**rec["spec"]).key == spec.key  # the key names what the run computes
+    except Exception:
+        same = False
+    if not same:
+        raise CorruptFileError(f"{path}: the record's spec is not the run {spec.key!r}")
+    trials = rec.get("trials")
+    if not isinstance(trials, list) or len(trials) != spec.n_trials:
+        n = len(trials) if isinstance(trials, list) else "no"
+        raise CorruptFileError(f"{path}: {n} trials recorded, the run has {spec.n_trials}")
+    for i, t in enumerate(trials):
+        if not isinstance(t, dict) or not all(_is_number(t.get(k)) for k in TRIAL_FIELDS):
+            raise CorruptFileError(f"{path}: trial {i + 1} lacks {', '.join(TRIAL_FIELDS)}")
+    for k in ("trial_length", "babbling_time", "init_wall_time"):
+        if not _is_number(rec.get(k)) or not math.isfinite(rec[k]):
+            raise CorruptFileError(f"{path}: {k} missing or not a finite number")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
