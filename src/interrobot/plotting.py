@@ -134,3 +134,43 @@ def plot_transferred_joints(
     if title:
         ax.set_title(title)
     save_figure(fig, path)
+
+
+def plot_time_to_accuracy(
+    levels: np.ndarray,
+    curves: dict[str, np.ndarray],
+    path: str | os.PathLike,
+    *,
+    marks: tuple[float, ...] = (2.0, 1.78, 1.58, 1.41, 1.25),
+    title: str = "",
+) -> None:
+    """Robot time to first reach each error level, one line per initialisation.
+
+    levels: (L,) levels c, multiples of the scratch plateau (from the PID-only level down to 1).
+    curves: label -> robot time [s], shape (L,) or (n_seeds, L) (see
+        ``experiments.metrics.time_to_accuracy``); inf where a level was never reached. With
+        several seeds the line is the median and the band spans the min and max over seeds;
+        a level that a seed never reached is left out of the line (median inf) or the band.
+    marks: Levels drawn as dotted vertical lines (the reported ones).
+    """
+    c = np.asarray(levels, dtype=float)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for i, (label, times) in enumerate(curves.items()):
+        t = np.atleast_2d(np.asarray(times, dtype=float))
+        mid = np.median(t, axis=0)  # inf if half the seeds or more never reached the level
+        ax.plot(c, np.where(np.isfinite(mid), mid, np.nan), color=f"C{i}", lw=1.6, label=label)
+        if t.shape[0] > 1:
+            ok = np.all(np.isfinite(t), axis=0)
+            lo, hi = np.min(t, axis=0), np.max(t, axis=0)
+            ax.fill_between(c, lo, hi, where=ok, color=f"C{i}", alpha=0.18, interpolate=False)
+    for m in marks:
+        ax.axvline(m, color="k", ls=":", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_xlim(c.max(), c.min())  # from the PID-only error down to the plateau
+    ax.set_xlabel("error level [× scratch plateau]")
+    ax.set_ylabel("robot time to first reach it [s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize=8)
+    if title:
+        ax.set_title(title)
+    save_figure(fig, path)

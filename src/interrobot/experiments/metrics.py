@@ -8,6 +8,7 @@ at the first trial k whose error and every later error are ≤ θ.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -65,3 +66,255 @@ def training_time(
 
 def format_trials(trials: int | None, max_trials: int) -> str:
     return str(trials) if trials is not None else f">{max_trials}"
+
+
+# --------------------------------------------------------------------------------------------
+# Threshold-free and robust measures (docs/protocol.md, "Threshold-free and robust measures").
+# Every function takes the errors of one run star by star: a sequence with one (n_trials,)
+# array per star, in the same star order as the scratch errors it is compared with.
+
+#: Error levels reported in tables, as multiples of the scratch plateau (2^(6/6) … 2^(2/6)).
+REPORTED_LEVELS = (2.0, 1.78, 1.58, 1.41, 1.25)
+#: Points per halving of the level on the fine grid of the time-to-accuracy curve.
+GRID_PER_OCTAVE = 24
+#: Width of the running median of the robust convergence rule (5 only as a sensitivity check).
+ROBUST_WINDOW = 3
+
+
+def _stars(errors_by_star, name: str) -> list[np.ndarray]:
+    stars = [np.asarray(e, dtype=float).reshape(-1) for e in errors_by_star]
+    if not stars or any(len(e) == 0 for e in stars):
+        raise InvalidParameterError(f"{name} needs at least one star with at least one trial")
+    return stars
+
+
+def _per_star(value, n: int, name: str) -> np.ndarray:
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if len(v) == 1:
+        v = np.repeat(v, n)
+    if len(v) != n or not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise InvalidParameterError(f"{name} must be one finite value >= 0 per star, got {value!r}")
+    return v
+
+
+def scratch_plateau(scratch_errors: Sequence[float], last: int = LAST_TRIALS) -> float:
+    """The scratch plateau [m]: the median of the last ``last`` scratch errors (θ / factor)."""
+    return convergence_threshold(scratch_errors, 1.0, last)
+
+
+def pid_level(scratch_errors: Sequence[float], last: int = LAST_TRIALS) -> float:
+    """The PID-only level as a multiple of the plateau: scratch trial-1 error / plateau (proxy)."""
+    e1 = float(np.asarray(scratch_errors, dtype=float)[0])
+    if not np.isfinite(e1):
+        raise InvalidParameterError("the first scratch trial diverged: no PID-only error")
+    return e1 / scratch_plateau(scratch_errors, last)
+
+
+def first_reach(errors: Sequence[float], level: float) -> int | None:
+    """First trial (1-based) whose error is ≤ ``level``; None if none is (NaN never reaches)."""
+    e = np.asarray(errors, dtype=float)
+    hit = np.flatnonzero(np.where(np.isfinite(e), e <= level, False))
+    return int(hit[0] + 1) if len(hit) else None
+
+
+def level_grid(scratch_by_star, per_octave: int = GRID_PER_OCTAVE) -> np.ndarray:
+    """Fine grid of levels c (multiples of the plateau), from the PID-only level down to 1.0.
+
+    c_j = 2^(−j/per_octave) · c_max for c_j > 1, then exactly 1.0; c_max = the smallest PID-only
+    level over the stars (:func:`pid_level`).
+    """
+    if per_octave < 1:
+        raise InvalidParameterError(f"per_octave must be >= 1, got {per_octave}")
+    c_max = min(pid_level(e) for e in _stars(scratch_by_star, "scratch_by_star"))
+    if c_max <= 1.0:
+        return np.array([1.0])
+    n = int(np.floor(per_octave * np.log2(c_max) * (1 - 1e-12)))
+    grid = c_max * 2.0 ** (-np.arange(n + 1) / per_octave)
+    return np.append(grid[grid > 1.0], 1.0)
+
+
+@dataclass(frozen=True)
+class TimeToAccuracy:
+    """Robot time needed to first reach each error level.
+
+    levels: (L,) levels c, multiples of each star's scratch plateau.
+    time: (L,) robot time [s], babbling counted once; inf where a star never reaches the level.
+    trials: (n_stars, L) first trial reaching c · p_k per star; 0 where never reached.
+    reached: (L,) whether every star reached the level.
+    """
+
+    levels: np.ndarray
+    time: np.ndarray
+    trials: np.ndarray
+    reached: np.ndarray
+
+
+def time_to_accuracy(
+    errors_by_star,
+    scratch_by_star,
+    trial_lengths,
+    babbling_time: float = 0.0,
+    levels: Sequence[float] | None = None,
+) -> TimeToAccuracy:
+    """Time-to-accuracy curve of one run: t(c) = B + Σ_k n_k(c) · T_k.
+
+    Args:
+        errors_by_star: Tracking errors [m] of the run, one (n_trials,) array per star.
+        scratch_by_star: The scratch run's errors [m] of the same stars (plateaus p_k).
+        trial_lengths: Trial length T_k [s], one per star or one for all.
+        babbling_time: The target's babbling time B [s], counted once for all stars.
+        levels: Levels c (multiples of the plateau); None: :func:`level_grid`.
+    """
+    stars = _stars(errors_by_star, "errors_by_star")
+    scratch = _stars(scratch_by_star, "scratch_by_star")
+    if len(stars) != len(scratch):
+        raise InvalidParameterError(
+            f"{len(stars)} stars of errors but {len(scratch)} stars of scratch errors"
+        )
+    T = _per_star(trial_lengths, len(stars), "trial_lengths")
+    if not (np.isfinite(babbling_time) and babbling_time >= 0):
+        raise InvalidParameterError(f"babbling_time must be >= 0, got {babbling_time!r}")
+    c = level_grid(scratch) if levels is None else np.asarray(levels, dtype=float).reshape(-1)
+    if len(c) == 0 or np.any(~np.isfinite(c)) or np.any(c <= 0):
+        raise InvalidParameterError(f"levels must be finite and > 0, got {levels!r}")
+    plateaus = np.array([scratch_plateau(e) for e in scratch])
+    trials = np.zeros((len(stars), len(c)), dtype=int)
+    for k, e in enumerate(stars):
+        for j, cj in enumerate(c):
+            n = first_reach(e, cj * plateaus[k])
+            trials[k, j] = 0 if n is None else n
+    reached = np.all(trials > 0, axis=0)
+    time_ = np.where(reached, babbling_time + T @ trials, np.inf)
+    return TimeToAccuracy(c, time_, trials, reached)
+
+
+def time_to_accuracy_ratio(
+    errors_by_star,
+    scratch_by_star,
+    trial_lengths,
+    babbling_time: float,
+    levels: Sequence[float] = REPORTED_LEVELS,
+) -> np.ndarray:
+    """t(c) / t_scratch(c) at each level (L,); inf where the run never reaches a level.
+
+    The scratch run has no babbling; it reaches every level c ≥ 1 (its last trials straddle its
+    own median), so the ratio is finite wherever the run itself reaches the level.
+    """
+    run = time_to_accuracy(errors_by_star, scratch_by_star, trial_lengths, babbling_time, levels)
+    ref = time_to_accuracy(scratch_by_star, scratch_by_star, trial_lengths, 0.0, levels)
+    if not np.all(ref.reached):
+        raise InvalidParameterError(
+            f"scratch never reaches levels {ref.levels[~ref.reached]} of its own plateau"
+        )
+    return run.time / ref.time
+
+
+def excess_error(errors: Sequence[float], scratch_errors: Sequence[float]) -> float:
+    """Σ_i max(0, e(i)/p − 1): the area between the learning curve and the scratch plateau p,
+    in plateaus × trials; a diverged (non-finite) trial counts as the PID-only level."""
+    e = np.asarray(errors, dtype=float)
+    if len(e) == 0:
+        raise InvalidParameterError("excess_error needs at least one trial")
+    p = scratch_plateau(scratch_errors)
+    rel = np.where(np.isfinite(e), e / p, pid_level(scratch_errors))
+    return float(np.sum(np.maximum(rel - 1.0, 0.0)))
+
+
+def excess_error_saving(errors_by_star, scratch_by_star) -> float:
+    """1 − X / X_scratch with X the excess error summed over the stars."""
+    stars = _stars(errors_by_star, "errors_by_star")
+    scratch = _stars(scratch_by_star, "scratch_by_star")
+    if len(stars) != len(scratch):
+        raise InvalidParameterError(
+            f"{len(stars)} stars of errors but {len(scratch)} stars of scratch errors"
+        )
+    x = sum(excess_error(e, s) for e, s in zip(stars, scratch, strict=True))
+    x_ref = sum(excess_error(s, s) for s in scratch)
+    if x_ref <= 0:
+        raise InvalidParameterError("scratch has no excess error above its plateau: no saving")
+    return float(1.0 - x / x_ref)
+
+
+def running_median(errors: Sequence[float], window: int = ROBUST_WINDOW) -> np.ndarray:
+    """Centred running median over an odd ``window``: m(i) = median(e(i−h) … e(i+h)),
+    h = (window − 1)/2, over the trials that exist near the ends. A non-finite (diverged) error
+    counts as +inf: above every threshold, without turning its neighbours' medians into NaN."""
+    if window < 1 or window % 2 == 0:
+        raise InvalidParameterError(f"window must be an odd integer >= 1, got {window}")
+    e = np.asarray(errors, dtype=float)
+    e = np.where(np.isfinite(e), e, np.inf)
+    h = (window - 1) // 2
+    out = np.empty(len(e))
+    for i in range(len(e)):
+        w = np.sort(e[max(0, i - h) : i + h + 1])
+        mid = len(w) // 2
+        # Even-length windows (at the ends): the mean of the middle two; inf + finite stays inf.
+        out[i] = w[mid] if len(w) % 2 else 0.5 * (w[mid - 1] + w[mid])
+    return out
+
+
+def trials_to_converge_robust(
+    errors: Sequence[float], threshold: float, window: int = ROBUST_WINDOW
+) -> int | None:
+    """First trial from which the centred running median of ``window`` trials stays ≤
+    threshold; None if its last value is above. ``window=1`` is the strict rule."""
+    m = running_median(errors, window)
+    return trials_to_converge(np.where(np.isinf(m), np.nan, m), threshold)
+
+
+RULES = ("strict", "median3", "median5")
+
+
+def training_time_saving(
+    errors_by_star,
+    scratch_by_star,
+    trial_lengths,
+    babbling_time: float,
+    rule: str = "strict",
+    factor: float = 1.1,
+) -> dict:
+    """Training time and saving of one run under a convergence rule, babbling counted once.
+
+    Args:
+        errors_by_star: The run's errors [m], one (n_trials,) array per star.
+        scratch_by_star: The scratch run's errors [m] of the same stars (θ_k and t_scratch).
+        trial_lengths: T_k [s], one per star or one for all.
+        babbling_time: B [s] of the run (0 for scratch itself).
+        rule: "strict" (every later trial ≤ θ), "median3" (the robust rule) or "median5".
+        factor: θ_k = factor × scratch plateau of star k.
+
+    Returns:
+        dict with ``trials`` (per star, None = not converged), ``time`` [s], ``exact`` (every
+        star converged; else the time is a lower bound), ``scratch_time`` [s], ``saving``
+        (1 − time / scratch_time; an upper bound when not exact).
+    """
+    if rule not in RULES:
+        raise InvalidParameterError(f"rule must be one of {RULES}, got {rule!r}")
+    window = {"strict": 1, "median3": 3, "median5": 5}[rule]
+    stars = _stars(errors_by_star, "errors_by_star")
+    scratch = _stars(scratch_by_star, "scratch_by_star")
+    if len(stars) != len(scratch):
+        raise InvalidParameterError(
+            f"{len(stars)} stars of errors but {len(scratch)} stars of scratch errors"
+        )
+    T = _per_star(trial_lengths, len(stars), "trial_lengths")
+
+    def total(runs, b):
+        ks, t, exact = [], b, True
+        for e, s, tk in zip(runs, scratch, T, strict=True):
+            k = trials_to_converge_robust(e, convergence_threshold(s, factor), window)
+            tt, ok = training_time(k, len(e), tk)
+            ks.append(k)
+            t += tt
+            exact &= ok
+        return ks, t, exact
+
+    ks, t, exact = total(stars, babbling_time)
+    _, t_ref, _ = total(scratch, 0.0)
+    return {
+        "trials": ks,
+        "time": float(t),
+        "exact": bool(exact),
+        "scratch_time": float(t_ref),
+        "saving": float(1.0 - t / t_ref),
+    }
