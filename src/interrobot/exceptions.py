@@ -41,3 +41,8 @@ class SimulationDivergedError(InterrobotError):
 class NotFittedError(InterrobotError, SklearnNotFittedError):
     """A model was used before it was fitted (also scikit-learn's NotFittedError, so sklearn's
     tools recognise it)."""
+
+
+class RenderBackendError(InterrobotError):
+    """Rendering cannot run: no headless OpenGL backend (EGL, OSMesa) or no video encoder; the
+    message says what to install."""
