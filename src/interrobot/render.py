@@ -176,11 +176,13 @@ def default_camera(
     fovy: float = 45.0,
     aspect: float = 4 / 3,
     margin: float = 1.2,
+    azimuth: float | None = None,
+    elevation: float | None = None,
 ) -> FreeCamera:
     """A camera framing a star and the arm that tracks it.
 
-    The camera looks at the star's plane from its side away from the base, turned 35° and
-    raised 20° (a horizontal star is seen from 60° above), and backs off until every point of
+    The camera looks at the star's plane from its side away from the base, turned 35° further
+    away from the base and raised 20° (a horizontal star is seen from 60° above), and backs off until every point of
     the star and of the arm is inside the picture with ``margin``.
 
     Args:
@@ -193,6 +195,8 @@ def default_camera(
         fovy: Vertical field of view [deg].
         aspect: Width / height of the picture.
         margin: Extent of the picture over the extent of the points.
+        azimuth, elevation: The viewing direction [deg] (see :class:`FreeCamera`) instead of
+            the one computed from the star.
     """
     star = np.asarray(star_points, dtype=float).reshape(-1, 3)
     if len(star) == 0 or not np.all(np.isfinite(star)):
@@ -210,12 +214,17 @@ def default_camera(
     if abs(normal[2]) < 0.9:
         if normal[:2] @ outward[:2] < 0:
             normal = -normal
-        azimuth = np.degrees(np.arctan2(-normal[1], -normal[0])) + 35.0
-        elevation = -20.0
+        a0 = np.degrees(np.arctan2(-normal[1], -normal[0]))
+        # Turn towards the side beyond the star (the camera then sees the arm reach out).
+        turn = np.radians([a0 + 35.0, a0 - 35.0])
+        away = -np.cos(turn) * outward[0] - np.sin(turn) * outward[1]
+        az, el = float(np.degrees(turn[int(np.argmax(away))])), -20.0
     else:  # a horizontal star: look down on it from beyond it
-        azimuth = np.degrees(np.arctan2(-outward[1], -outward[0])) if outward[:2].any() else 180.0
-        elevation = -60.0
-    cam = FreeCamera(tuple(centre), 1.0, float(azimuth), elevation)
+        az = float(np.degrees(np.arctan2(-outward[1], -outward[0]))) if outward[:2].any() else 180.0
+        el = -60.0
+    az = az if azimuth is None else float(azimuth)
+    el = el if elevation is None else float(elevation)
+    cam = FreeCamera(tuple(centre), 1.0, az, el)
     f = cam.forward()
     right, up = _camera_basis(f)
     lookat = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
@@ -251,6 +260,13 @@ def _arm_points(model: mujoco.MjModel, q: np.ndarray, every: int = 10):
 
 
 # ---------------------------------------------------------------------------------- one scene
+def _pose(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Positions of bodies, geoms, cameras and lights at ``data.qpos`` (no dynamics)."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_camlight(model, data)
+
+
 def _camera_name(model: mujoco.MjModel, cid: int) -> str:
     return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, cid) or f"#{cid}"
 
@@ -380,13 +396,13 @@ class TrialScene:
         """
         m, d, scn = self.model, self.data, self.scene
         d.qpos[:] = q
-        mujoco.mj_kinematics(m, d)
+        _pose(m, d)
         mujoco.mjv_updateScene(
             m, d, self.option, self.perturb, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value, scn
         )
         for (qg, rgb), dg in zip(ghosts, self.ghosts, strict=False):
             dg.qpos[:] = qg
-            mujoco.mj_kinematics(m, dg)
+            _pose(m, dg)
             first = scn.ngeom
             mujoco.mjv_addGeoms(
                 m, dg, self.option, self.perturb, mujoco.mjtCatBit.mjCAT_DYNAMIC.value, scn

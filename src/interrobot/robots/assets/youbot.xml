@@ -15,12 +15,36 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="implicitfast"/>
 
+  <!-- scene: visual only (lights, floor, camera); no contact, mass or inertia, so the physics is
+       that of the model without it (tests/test_render.py checks a trial bit for bit) -->
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4" specular="0.1 0.1 0.1"/>
+    <quality offsamples="4"/>
+  </visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.96 0.97 0.99" rgb2="0.72 0.77 0.84"
+             width="64" height="64"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.9 0.9 0.9" rgb2="0.8 0.81 0.83"
+             width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="6 6" reflectance="0"/>
+  </asset>
+  <!-- /scene -->
+
   <default>
     <geom contype="0" conaffinity="0" rgba="0.95 0.55 0.1 1"/>
     <motor gear="1" ctrlrange="-100 100"/>
   </default>
 
   <worldbody>
+    <!-- scene: visual only -->
+    <light name="key" pos="1.2 1.2 2.4" dir="-0.3 -0.4 -1" directional="true" diffuse="0.5 0.5 0.5"
+           specular="0.1 0.1 0.1" castshadow="false"/>
+    <light name="fill" pos="0 0 2.4" dir="0.5 0.6 -0.6" directional="true" diffuse="0.25 0.25 0.25"
+           specular="0 0 0" castshadow="false"/>
+    <geom name="floor" type="plane" size="1.2 1.2 0.2" pos="0 0 -0.005" material="floor" rgba="1 1 1 1"
+          contype="0" conaffinity="0" group="2"/>
+    <camera name="stars" pos="0.7817 0.4851 0.4321" xyaxes="-0.6428 0.7660 0.0000 -0.2620 -0.2198 0.9397"/>
+    <!-- /scene -->
     <!-- arm_link_0 (fixed base plate, 0.961 kg, not simulated: fixed to the world) -->
     <geom name="link0" type="box" size="0.08 0.07 0.05" pos="0 0 0.045" rgba="0.3 0.3 0.3 1"/>
     <body name="link1" pos="0.024 0 0.096">
