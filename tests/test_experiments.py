@@ -144,3 +144,19 @@ def test_run_record_has_what_a_report_needs(serial):
     assert rec["babbling_time"] == pytest.approx(14.4)
     log = store.first_log(GRID[2])
     assert log.n_done == 700 and np.all(np.isfinite(log.x_ee))
+
+
+def test_store_keeps_the_first_and_the_last_trial_log(serial):
+    """learn --video renders trial 1 and the last trial: both logs are kept, and each is the
+    trial its record describes."""
+    root, _ = serial
+    store = Store(root)
+    spec = GRID[1]
+    rec = store.load(spec)
+    first, last = store.first_log(spec), store.last_log(spec)
+    assert first.metrics().ee_rms == rec["trials"][0]["ee_rms"]
+    assert last.metrics().ee_rms == rec["trials"][-1]["ee_rms"]
+    assert not np.array_equal(first.q, last.q)
+    os.remove(store.path("logs", spec.key + "_last.npz"))
+    with pytest.raises(InvalidParameterError, match="no last-trial log"):
+        store.last_log(spec)

@@ -182,8 +182,8 @@ def default_camera(
     """A camera framing a star and the arm that tracks it.
 
     The camera looks at the star's plane from its side away from the base, turned 35° further
-    away from the base and raised 20° (a horizontal star is seen from 60° above), and backs off until every point of
-    the star and of the arm is inside the picture with ``margin``.
+    away from the base and raised 20° (a horizontal star is seen from 60° above), and backs off
+    until every point of the star and of the arm is inside the picture with ``margin``.
 
     Args:
         star_points: Points of the desired path [m], shape (m, 3).
@@ -316,10 +316,12 @@ class TrialScene:
         self.perturb = mujoco.MjvPerturb()
         self.camera = self._camera(camera, frame_logs)
         n_trace = sum(2 * (len(log.t) // 2 + 2) for log in frame_logs)
-        self.scene = mujoco.MjvScene(m, maxgeom=(m.ngeom + m.nsite + 10) * (n_ghosts + 1) + n_trace)
-        font = mujoco.mjtFontScale.mjFONTSCALE_150 if height >= 600 else (
-            mujoco.mjtFontScale.mjFONTSCALE_100 if height >= 200 else mujoco.mjtFontScale.mjFONTSCALE_50
-        )
+        n_arm = (m.ngeom + m.nsite + 10) * (n_ghosts + 1)
+        self.scene = mujoco.MjvScene(m, maxgeom=n_arm + n_trace)
+        scales = mujoco.mjtFontScale
+        font = scales.mjFONTSCALE_150 if height >= 600 else scales.mjFONTSCALE_100
+        if height < 200:
+            font = scales.mjFONTSCALE_50
         self.context = mujoco.MjrContext(m, font.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.context)
         self.rect = mujoco.MjrRect(0, 0, width, height)
@@ -460,7 +462,9 @@ def _check_video_args(fps: float, size, speed: float) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in size)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"size must be (width, height) in pixels, got {size!r}") from None
+        raise InvalidParameterError(
+            f"size must be (width, height) in pixels, got {size!r}"
+        ) from None
     if w < 16 or h < 16 or w % 2 or h % 2 or w > 4096 or h > 4096:
         raise InvalidParameterError(
             f"size must be even width and height in [16, 4096] pixels (H.264 needs even sizes), "

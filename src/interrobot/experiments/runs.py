@@ -213,6 +213,16 @@ class Store:
     def first_log(self, spec: RunSpec) -> TrialLog:
         return TrialLog.load(self.path("logs", spec.key + "_first.npz"))
 
+    def last_log(self, spec: RunSpec) -> TrialLog:
+        """Log of the run's last trial (runs finished before it was kept have none)."""
+        path = self.path("logs", spec.key + "_last.npz")
+        if not os.path.exists(path):
+            raise InvalidParameterError(
+                f"run {spec.key!r} in {self.root!r} has no last-trial log (it was made by an "
+                "older version): rerun it in a new store"
+            )
+        return TrialLog.load(path)
+
 
 def transfer_map(kind: str, latent_dim: int, seed: int):
     from interrobot.transfer import LocalProcrustes, PCAProcrustes
@@ -304,6 +314,7 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         **extra,
     }
     result.first_log.save(store.path("logs", spec.key + "_first.npz"))
+    result.last_log.save(store.path("logs", spec.key + "_last.npz"))
     if spec.init == "scratch":
         save_npz_atomic(
             store.path("cache", "experience_" + spec.key + ".npz"),

@@ -1,0 +1,1 @@
+"""The subcommands of the ``interrobot`` command line, one module each."""

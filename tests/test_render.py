@@ -1,0 +1,284 @@
+"""Rendering trials headless: files, frames, the arm in view, comparisons, errors, and scenes
+that leave the physics untouched."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import re
+from importlib.resources import files
+
+import mujoco
+import numpy as np
+import pytest
+
+from interrobot import render
+from interrobot.commands import render as render_command
+from interrobot.control import OracleFeedForward, TrialLog, run_trial
+from interrobot.exceptions import InvalidInputError, InvalidParameterError, RenderBackendError
+from interrobot.robots import Robot, get_spec, load_robot
+from interrobot.scenarios import star_trajectory
+from interrobot.trajectories import joint_trajectory, star_path
+
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+
+SIZE = (64, 48)
+
+
+def _head(log: TrialLog, n: int) -> TrialLog:
+    """The first n control periods of a log (a short trial)."""
+    return dataclasses.replace(
+        log,
+        **{
+            k: getattr(log, k)[: n + 1]
+            for k in ("t", "q_d", "qd_d", "qdd_d", "q", "qd", "x_d", "x_ee")
+        },
+        **{k: getattr(log, k)[:n] for k in ("qdd", "tau", "tau_ff")},
+        n_done=min(log.n_done, n),
+    )
+
+
+@pytest.fixture(scope="module")
+def planar2():
+    return load_robot("planar2")
+
+
+@pytest.fixture(scope="module")
+def short_log(planar2) -> TrialLog:
+    log, _ = run_trial(planar2, star_trajectory(planar2, "planar2", "1"))
+    return _head(log, 40)  # 0.4 s, PID only: a visible error
+
+
+def _read(path):
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    frames = [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
+    return meta, frames
+
+
+def test_trial_video_has_the_frames_and_size_asked_for(short_log, planar2, tmp_path):
+    info = render.render_trial(short_log, planar2, tmp_path / "t.mp4", fps=20, size=SIZE)
+    # 0.4 s at 20 fps in real time: frames at 0, 0.05, ..., 0.4 s.
+    assert info.n_frames == 9 and info.size == SIZE and info.backend in render.BACKENDS
+    meta, frames = _read(tmp_path / "t.mp4")
+    assert tuple(meta["size"]) == SIZE and meta["fps"] == pytest.approx(20)
+    assert len(frames) == 9
+    # The arm moves and the trail grows: the last frame is not the first.
+    change = np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean()
+    assert change > 0.5
+    assert (tmp_path / "t.mp4").stat().st_size < 100_000
+
+
+def test_speed_and_fps_set_the_frame_times(short_log):
+    assert len(render.frame_times(short_log, fps=30)) == 13  # 0.4 s: 0 .. 0.4 s
+    assert len(render.frame_times(short_log, fps=30, speed=2.0)) == 7
+    assert np.allclose(np.diff(render.frame_times(short_log, fps=10)), 0.1)
+
+
+def _project(model, data, cam_id, points, width, height):
+    """Pixel (column, row) of world points in a fixed camera's picture."""
+    pos, rot = data.cam_xpos[cam_id], data.cam_xmat[cam_id].reshape(3, 3)
+    local = (points - pos) @ rot  # camera frame: x right, y up, looking along -z
+    f = (height / 2) / np.tan(np.radians(model.cam_fovy[cam_id]) / 2)
+    return width / 2 + f * local[:, 0] / -local[:, 2], height / 2 - f * local[:, 1] / -local[:, 2]
+
+
+def test_the_arm_is_visible_where_it_stands(short_log, planar2):
+    w, h = 160, 120
+    _, ctx = render._open_gl(w, h)
+    scene = render.TrialScene(planar2, w, h, frame_logs=[short_log])
+    try:
+        q = short_log.q[20]
+        with_arm = scene.draw(q).astype(int)
+        scene.option.geomgroup[0] = 0  # the arm's geoms (the floor is in group 2)
+        scene.option.sitegroup[0] = 0
+        without = scene.draw(q).astype(int)
+        m, d = scene.model, scene.data
+        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, render.SCENE_CAMERA)
+        moving = np.flatnonzero(m.geom_bodyid > 0)
+        u, v = _project(m, d, cam, d.geom_xpos[moving], w, h)
+    finally:
+        scene.free()
+        ctx.free()
+    differ = np.abs(with_arm - without).sum(axis=2) > 30
+    assert differ.mean() > 0.01
+    for col, row in zip(np.round(u).astype(int), np.round(v).astype(int), strict=True):
+        assert 0 <= col < w and 0 <= row < h
+        assert differ[row, col], f"arm not drawn at pixel ({col}, {row})"
+
+
+def test_comparisons_side_by_side_and_as_ghosts(short_log, planar2, tmp_path):
+    later = dataclasses.replace(short_log, q=short_log.q + 0.3, x_ee=short_log.x_ee + 0.02)
+    trials = {"first": short_log, "later": later}
+    side = list(render.render_frames(trials, planar2, size=SIZE, times=np.array([0.2])))
+    assert side[0].shape == (SIZE[1], 2 * SIZE[0], 3)
+    ghost = list(render.render_frames(trials, planar2, size=SIZE, layout="ghost", times=[0.2]))
+    alone = list(render.render_frames(short_log, planar2, size=SIZE, times=[0.2]))
+    assert ghost[0].shape == alone[0].shape == (SIZE[1], SIZE[0], 3)
+    assert np.abs(ghost[0].astype(int) - alone[0].astype(int)).sum(axis=2).max() > 30
+    png = render.comparison_frame(trials, planar2, tmp_path / "c.png", size=SIZE)
+    from PIL import Image
+
+    assert Image.open(png).size == (2 * SIZE[0], SIZE[1])
+    gif = render.render_comparison(trials, planar2, tmp_path / "c.gif", fps=10, size=SIZE)
+    assert gif.n_frames == 5 and Image.open(gif.path).n_frames == 5
+
+
+def test_ghosts_need_one_robot_and_logs_their_robot(short_log, planar2, two_link):
+    youbot = load_robot("youbot")
+    two = {"a": short_log, "b": short_log}
+    with pytest.raises(InvalidParameterError, match="ghost comparison shows trials of one robot"):
+        next(render.render_frames(two, [planar2, two_link], layout="ghost"))
+    with pytest.raises(InvalidInputError, match="has 2 joints but 'youbot' has 5"):
+        next(render.render_frames(short_log, youbot))
+    with pytest.raises(InvalidParameterError, match="even width and height"):
+        next(render.render_frames(short_log, planar2, size=(65, 48)))
+    with pytest.raises(InvalidParameterError, match=r"no camera named 'top'.*\['stars'\]"):
+        next(render.render_frames(short_log, planar2, camera="top", size=SIZE))
+    with pytest.raises(InvalidParameterError, match="must end in .mp4 or .gif"):
+        render.render_trial(short_log, planar2, "x.avi")
+
+
+def test_missing_backend_is_a_one_line_error(short_log, planar2, monkeypatch, tmp_path):
+    def unavailable(name, width, height):
+        raise ImportError(f"libfake-{name}.so: cannot open shared object file\n(details)")
+
+    monkeypatch.setattr(render, "_backend", None)
+    monkeypatch.setattr(render, "_load_backend", unavailable)
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    with pytest.raises(RenderBackendError) as exc:
+        render.render_trial(short_log, planar2, tmp_path / "t.mp4", size=SIZE)
+    message = str(exc.value)
+    assert "\n" not in message
+    assert "egl: libfake-egl.so" in message and "osmesa: libfake-osmesa.so" in message
+    assert "apt-get install libegl1" in message and "libosmesa6" in message
+    assert not (tmp_path / "t.mp4").exists()
+
+
+def test_a_users_arm_gets_a_camera_framing_its_star(two_link, two_link_star):
+    """An MJCF without cameras: the default camera frames the logged star and the arm."""
+    assert two_link.model.ncam == 0
+    traj = joint_trajectory(two_link, star_path(two_link_star))
+    log, _ = run_trial(two_link, traj)
+    w, h = 96, 72
+    _, ctx = render._open_gl(w, h)
+    scene = render.TrialScene(two_link, w, h, frame_logs=[log])
+    try:
+        assert scene.camera.type == mujoco.mjtCamera.mjCAMERA_FREE
+        scene.draw(log.q[0])
+        gl = scene.scene.camera[0]
+        pos, fwd, up = (np.array(v) for v in (gl.pos, gl.forward, gl.up))
+    finally:
+        scene.free()
+        ctx.free()
+    rel = log.x_d - pos
+    depth = rel @ fwd
+    tan_y = np.tan(np.radians(two_link.model.vis.global_.fovy) / 2)
+    x = rel @ np.cross(fwd, up) / depth / (tan_y * w / h)
+    y = rel @ up / depth / tan_y
+    assert np.all(depth > 0) and np.abs(x).max() < 1 and np.abs(y).max() < 1
+    # ... and the star is not a speck: it spans a fair part of the picture.
+    assert max(np.ptp(x), np.ptp(y)) > 0.2
+
+
+def test_default_camera_fits_every_point():
+    rng = np.random.default_rng(0)
+    star = rng.normal(size=(50, 3)) * [0.1, 0.0, 0.1] + [0.4, 0.1, 0.2]
+    arm = rng.normal(size=(30, 3)) * 0.1
+    cam = render.default_camera(star, arm, aspect=1.5)
+    f = cam.forward()
+    right = np.cross(f, [0, 0, 1])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, f)
+    rel = np.vstack([star, arm]) - (np.asarray(cam.lookat) - cam.distance * f)
+    depth = rel @ f
+    tan = np.tan(np.radians(22.5))
+    assert np.abs(rel @ right / depth).max() <= tan * 1.5 / 1.2 + 1e-9
+    assert np.abs(rel @ up / depth).max() <= tan / 1.2 + 1e-9
+    assert '<camera name="stars" pos=' in cam.mjcf()
+
+
+# ------------------------------------------------------------------ the scenes leave physics alone
+_SCENE = re.compile(r"<!-- scene.*?<!-- /scene -->", re.DOTALL)
+ROBOTS = ["youbot", "pincher", "arm3", "planar2"]
+
+
+def _digest(log: TrialLog) -> str:
+    h = hashlib.sha256()
+    for k, v in dataclasses.asdict(log).items():
+        h.update(k.encode())
+        h.update(np.ascontiguousarray(np.asarray(v)).tobytes())
+    return h.hexdigest()
+
+
+def _oracle_log(robot: Robot, name: str) -> TrialLog:
+    return run_trial(robot, star_trajectory(robot, name, "1"), OracleFeedForward(robot))[0]
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_scene_elements_leave_a_trial_bit_for_bit_unchanged(name):
+    """The models without their scene blocks (lights, floor, camera) run the same trial to the
+    last bit, and have the same masses and inertias."""
+    spec = get_spec(name)
+    xml = (files("interrobot.robots") / "assets" / spec.xml).read_text()
+    assert len(_SCENE.findall(xml)) == 2
+    bare_xml = _SCENE.sub("", xml)
+    assert "<light" not in bare_xml and "floor" not in bare_xml
+    bare = Robot(
+        mujoco.MjModel.from_xml_string(bare_xml),
+        ee_site=spec.ee_site,
+        pid=spec.pid,
+        name=name,
+        home=np.asarray(spec.home),
+        posture_weight=spec.posture_weight,
+    )
+    full = load_robot(name)
+    assert full.model.ncam == 1 and full.model.nlight == 2 and bare.model.nlight == 0
+    for field in ("body_mass", "body_inertia", "body_ipos", "dof_armature", "dof_damping"):
+        assert np.array_equal(getattr(full.model, field), getattr(bare.model, field)), field
+    a, b = _oracle_log(full, name), _oracle_log(bare, name)
+    for field in dataclasses.fields(TrialLog):
+        assert np.array_equal(getattr(a, field.name), getattr(b, field.name)), field.name
+
+
+#: sha256 of the oracle star-1 trial of each robot, computed from main's models before the scene
+#: blocks were added (mujoco 4.0.1, numpy 2.4.6).
+MAIN_DIGESTS = {
+    "youbot": "753adc61ff1b4d4db800188d248ffb59d1e7d527c40ceae680ebc64c12b8cfd2",
+    "pincher": "16fac5b9127a287faa484ec6bffc8815b557b82d75c0c91eb7ec2b53f88a57f0",
+    "arm3": "eb216bcceb51e7ab92d4f4984d96aff9ebae3f0a63ee5ff6ea8df26a0b1237a2",
+    "planar2": "3b795af1fb730cdf8751c4f9836217980e620569bad52de788da87f5794a70d1",
+}
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_trial_matches_the_log_of_the_models_before_the_scenes(name):
+    if (mujoco.__version__, np.__version__) != ("4.0.1", "2.4.6"):
+        pytest.skip("reference digests were recorded with mujoco 4.0.1 and numpy 2.4.6")
+    robot = load_robot(name)
+    assert _digest(_oracle_log(robot, name)) == MAIN_DIGESTS[name]
+
+
+# ------------------------------------------------------------------ the CLI module
+def _cli(argv):
+    parser = argparse.ArgumentParser(prog="interrobot")
+    render_command.add_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_render_command_writes_mp4_and_png(short_log, tmp_path, capsys):
+    short_log.save(tmp_path / "trial.npz")
+    argv = ["render", "planar2", str(tmp_path), "--size", "64x48", "--fps", "10", "--png"]
+    assert _cli(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("5 frames of 64x48 at 10 fps")
+    assert (tmp_path / "trial.mp4").exists() and (tmp_path / "trial.png").exists()
+    with pytest.raises(InvalidParameterError, match="WIDTHxHEIGHT"):
+        _cli(["render", "planar2", str(tmp_path), "--size", "big"])
+    with pytest.raises(InvalidParameterError, match="does not exist"):
+        _cli(["render", "planar2", str(tmp_path / "none.npz")])
+    with pytest.raises(InvalidParameterError, match="not a run store"):
+        _cli(["render", "planar2", "KEY", "--store", str(tmp_path)])
