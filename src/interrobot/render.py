@@ -326,7 +326,7 @@ class TrialScene:
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.context)
         self.rect = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
-        self._line = max(1.0, height / 240.0)
+        self._line = max(1.5, height / 200.0)
 
     def _camera(self, camera, frame_logs) -> mujoco.MjvCamera:
         m = self.model
@@ -415,6 +415,8 @@ class TrialScene:
             if len(points) >= 2:
                 self._add_polyline(points, rgba)
         con = self.context
+        # Each scene has its own offscreen buffer in the one GL context: bind this one.
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, con)
         mujoco.mjr_render(self.rect, scn, con)
         for where, left, right in overlay:
             grid = getattr(mujoco.mjtGridPos, f"mjGRID_{where.upper()}")
@@ -486,6 +488,36 @@ def frame_times(trials, *, fps: float = 30.0, speed: float = 1.0) -> np.ndarray:
     return np.arange(n) * (speed / fps)
 
 
+def _simplify(points: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of a polyline's points that keep it within ``tol`` [m] (Ramer-Douglas-Peucker).
+
+    Every line segment is one draw call for MuJoCo, so a star's straight rays are drawn with a
+    few segments instead of hundreds.
+    """
+    n = len(points)
+    if n <= 2:
+        return np.arange(n)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, n - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        seg = points[b] - points[a]
+        rel = points[a + 1 : b] - points[a]
+        length = np.linalg.norm(seg)
+        if length > 0:
+            dist = np.linalg.norm(np.cross(rel, seg / length), axis=1)
+        else:
+            dist = np.linalg.norm(rel, axis=1)
+        i = int(np.argmax(dist))
+        if dist[i] > tol:
+            keep[a + 1 + i] = True
+            stack += [(a, a + 1 + i), (a + 1 + i, b)]
+    return np.flatnonzero(keep)
+
+
 class _Replay:
     """What one log shows at a time τ: the sample index, the trail, the running error."""
 
@@ -497,18 +529,17 @@ class _Replay:
         # Running RMS over samples 1..k, as TrialMetrics.ee_rms over the whole trial.
         sq = np.concatenate([[0.0], np.cumsum(self.err[1:] ** 2)])
         self.rms = np.sqrt(sq / np.maximum(np.arange(k + 1), 1))
-        self.desired = log.x_d[:: max(1, len(log.x_d) // 300)]
-        if len(log.x_d) and not np.array_equal(self.desired[-1], log.x_d[-1]):
-            self.desired = np.vstack([self.desired, log.x_d[-1]])
+        span = float(np.ptp(log.x_d, axis=0).max()) if len(log.x_d) else 0.0
+        tol = 0.003 * max(span, 1e-3)
+        self.desired = log.x_d[_simplify(log.x_d, tol)]
+        self._trail_idx = _simplify(log.x_ee[: k + 1], tol)
 
     def index(self, tau: float) -> int:
         return int(min(round(tau / self.dt), self.log.n_done))
 
     def trail(self, k: int) -> np.ndarray:
-        pts = self.log.x_ee[: k + 1 : 2]
-        if k % 2:
-            pts = np.vstack([pts, self.log.x_ee[k]])
-        return pts
+        idx = self._trail_idx[: np.searchsorted(self._trail_idx, k)]
+        return np.vstack([self.log.x_ee[idx], self.log.x_ee[k]])
 
     def status(self, k: int) -> str:
         if k >= self.log.n_done and self.log.diverged:
