@@ -43,6 +43,7 @@ __all__ = [
     "gl_backend",
     "render_comparison",
     "render_first_last",
+    "render_first_trials",
     "render_frames",
     "render_trial",
 ]
@@ -839,3 +840,37 @@ def render_first_last(
     """
     last_label = f"trial {n_trials}" if n_trials else "last trial"
     return render_comparison({"trial 1": first, last_label: last}, robot, path, **kwargs)
+
+
+def render_first_trials(
+    logs: Mapping[str, TrialLog],
+    robot,
+    out_dir: str | os.PathLike,
+    *,
+    name: str = "E4_first_trial_paths",
+    size: tuple[int, int] = (480, 360),
+    camera: str | FreeCamera | None = "auto",
+    **kwargs,
+) -> tuple[str, str]:
+    """First trials of several initialisations side by side, as ``name.mp4`` and one frame
+    ``name_video.png`` (the whole paths), e.g. beside ``E4_first_trial_paths.png``.
+
+    Args:
+        logs: Label -> first-trial log (e.g. random / transfer-PA / transfer-LPA of the youbot's
+            Star 2, from ``Store.first_log``), in panel order.
+        robot: The robot of the logs.
+        out_dir: Folder of the two files.
+        name: Their name without extension.
+        size, camera, kwargs: As :func:`render_comparison`; ``"auto"`` frames the star.
+
+    Returns:
+        (video path, frame path).
+    """
+    out_dir = os.fspath(out_dir)
+    video = render_comparison(
+        logs, robot, os.path.join(out_dir, name + ".mp4"), size=size, camera=camera, **kwargs
+    )
+    frame = comparison_frame(
+        logs, robot, os.path.join(out_dir, name + "_video.png"), size=size, camera=camera
+    )
+    return video.path, frame
