@@ -142,10 +142,11 @@ def test_ghosts_need_one_robot_and_logs_their_robot(short_log, planar2, two_link
 
 
 def test_missing_backend_is_a_one_line_error(short_log, planar2, monkeypatch, tmp_path):
-    def unavailable(name, width, height):
+    def unavailable(name, width=16, height=16):
         raise ImportError(f"libfake-{name}.so: cannot open shared object file\n(details)")
 
     monkeypatch.setattr(render, "_backend", None)
+    monkeypatch.setattr(render, "_probe", lambda name: f"libfake-{name}.so: not found")
     monkeypatch.setattr(render, "_load_backend", unavailable)
     monkeypatch.delenv("MUJOCO_GL", raising=False)
     with pytest.raises(RenderBackendError) as exc:
@@ -155,6 +156,26 @@ def test_missing_backend_is_a_one_line_error(short_log, planar2, monkeypatch, tm
     assert "egl: libfake-egl.so" in message and "osmesa: libfake-osmesa.so" in message
     assert "apt-get install libegl1" in message and "libosmesa6" in message
     assert not (tmp_path / "t.mp4").exists()
+    # A backend forced by MUJOCO_GL is tried alone, in this process.
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    with pytest.raises(RenderBackendError, match=r"\(osmesa: libfake-osmesa.so: cannot open"):
+        render.gl_backend()
+
+
+def test_osmesa_is_the_fallback_when_egl_fails(monkeypatch):
+    class Context:
+        freed = False
+
+        def free(self):
+            Context.freed = True
+
+    loaded = []
+    monkeypatch.setattr(render, "_backend", None)
+    monkeypatch.setattr(render, "_probe", lambda name: "no EGL device" if name == "egl" else None)
+    monkeypatch.setattr(render, "_load_backend", lambda n, w, h: loaded.append(n) or Context())
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    assert render.gl_backend() == "osmesa"
+    assert loaded == ["osmesa"] and Context.freed  # EGL was never loaded in this process
 
 
 def test_a_users_arm_gets_a_camera_framing_its_star(two_link, two_link_star):

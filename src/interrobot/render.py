@@ -12,7 +12,9 @@ arms (same robot).
 
 Headless OpenGL: EGL is tried first, then OSMesa (``MUJOCO_GL=egl`` or ``osmesa`` picks one);
 the context is made here, not by ``mujoco.Renderer``, so it does not matter whether ``mujoco``
-was imported before ``MUJOCO_GL`` was set. If neither works, :class:`RenderBackendError` says
+was imported before ``MUJOCO_GL`` was set. Without ``MUJOCO_GL`` each backend is first tried in
+a fresh Python process (about 1.5 s, once per process), because a failed attempt leaves PyOpenGL
+and MuJoCo's GL loader bound to the failed backend. If neither works, :class:`RenderBackendError` says
 what to install. MP4 files are encoded by the ``ffmpeg`` that ``imageio-ffmpeg`` ships, GIFs by
 Pillow (``pip install 'interrobot[render]'``).
 """
@@ -91,26 +93,65 @@ def _load_backend(name: str, width: int, height: int):
     return ctx
 
 
+_PROBE = """
+import mujoco, importlib
+ctx = importlib.import_module("mujoco." + {name!r}).GLContext(16, 16)
+ctx.make_current()
+m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
+mujoco.MjrContext(m, 100).free()
+ctx.free()
+"""
+
+
+def _probe(name: str) -> str | None:
+    """Why backend ``name`` cannot render, tried in a fresh Python process; None if it can.
+
+    A failed attempt leaves PyOpenGL and MuJoCo's GL loader bound to that backend, so the
+    fallback is chosen in a subprocess and only a backend that works is loaded here.
+    """
+    import subprocess
+
+    env = {**os.environ, "MUJOCO_GL": name, "PYOPENGL_PLATFORM": name}
+    try:
+        res = subprocess.run(
+            [sys.executable, "-c", _PROBE.format(name=name)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return str(exc)
+    if res.returncode == 0:
+        return None
+    lines = [line.strip() for line in res.stderr.splitlines() if line.strip()]
+    return lines[-1] if lines else f"exit status {res.returncode}"
+
+
 def _open_gl(width: int, height: int):
     """(backend name, current GL context): MUJOCO_GL's choice, else EGL then OSMesa."""
     global _backend
     requested = os.environ.get("MUJOCO_GL", "").lower().strip()
+    probe = _backend is None and requested not in ("egl", "osmesa", "glfw")
     if _backend is not None:
         order = [_backend]
-    elif requested in ("egl", "osmesa", "glfw"):
+    elif not probe:
         order = [requested]
     else:
         order = list(BACKENDS)
     errors = []
     for name in order:
-        try:
-            ctx = _load_backend(name, width, height)
-        except Exception as exc:  # noqa: BLE001 - a missing library surfaces as many types
-            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            errors.append(f"{name}: {reason[:160]}")
-            continue
-        _backend = name
-        return name, ctx
+        # Choosing: a backend is loaded here only after a fresh process showed that it works.
+        reason = _probe(name) if probe else None
+        if reason is None:
+            try:
+                ctx = _load_backend(name, width, height)
+            except Exception as exc:  # noqa: BLE001 - a missing library surfaces as many types
+                reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            else:
+                _backend = name
+                return name, ctx
+        errors.append(f"{name}: {reason[:160]}")
     raise RenderBackendError(
         f"no headless OpenGL backend works for rendering ({'; '.join(errors)}); {_INSTALL_HINT}"
     )
