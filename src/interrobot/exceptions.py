@@ -45,3 +45,8 @@ class NotFittedError(InterrobotError, SklearnNotFittedError):
 
 class CorruptFileError(InterrobotError):
     """A stored file is unreadable, truncated, edited or does not match what it should hold."""
+
+
+class RenderBackendError(InterrobotError):
+    """Rendering cannot run: no headless OpenGL backend (EGL, OSMesa) or no video encoder; the
+    message says what to install."""

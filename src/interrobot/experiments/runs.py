@@ -150,6 +150,7 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         **prepared.stats,
     }
     result.first_log.save(store.first_log_path(spec))
+    result.last_log.save(store.last_log_path(spec))
     if spec.init == BASELINE:
         store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:

@@ -155,6 +155,19 @@ class Store:
     def first_log(self, spec: RunSpec) -> TrialLog:
         return TrialLog.load(self.first_log_path(spec))
 
+    def last_log_path(self, spec: RunSpec) -> str:
+        return self.path("logs", spec.key + "_last.npz")
+
+    def last_log(self, spec: RunSpec) -> TrialLog:
+        """Log of the run's last trial (runs finished before it was kept have none)."""
+        path = self.last_log_path(spec)
+        if not os.path.exists(path):
+            raise CorruptFileError(
+                f"run {spec.key!r} in {self.root!r} has no last-trial log (it was made by an "
+                "older version): rerun it in a new store"
+            )
+        return TrialLog.load(path)
+
 
 def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
     """The record belongs to ``spec`` and has one row per trial of it, with numbers."""
