@@ -13,6 +13,28 @@ import numpy as np
 W_ACTIVE = 0.001
 
 
+def derivative_ok(n_data, lam0):
+    """Projections with enough data for the full gradient's H and R terms: n_r (1 - λ₀) > 0.1."""
+    return n_data * (1.0 - lam0) > 0.1
+
+
+def dJ1_dw_full(e_cv, e, s, SS, H, R, E, W, ok):
+    """∂J1/∂w of the current sample, J1 = E / W the leave-one-out cost (VDS 2005, appendix).
+
+    e_cv: the sample's leave-one-out residual; e: its residual after the update; s (R,): its
+    projections under the updated model; SS (R,): the updated sums of squares; H, R (R,): the
+    memory traces Σ w s_r e_cv / (1 - h) and Σ w² s_r² e_cv² / (1 - h) of the *earlier* samples;
+    E, W: the updated Σ w e_cv² and Σ w; ok (R,): projections whose terms are used.
+    """
+    Ps = np.where(ok, s / SS, 0.0)
+    return (e_cv**2 - E / W - np.sum(2.0 * Ps * e * H + 2.0 * Ps**2 * R)) / W
+
+
+def dq_dM(M, dx):
+    """∂q/∂M_am = 2 (M dx)_a dx_m for q = |M dx|² (every element; only the free ones are used)."""
+    return 2.0 * np.outer(M @ dx, dx)
+
+
 def activation(q: float, kernel: str) -> float:
     if kernel == "gaussian":
         return float(np.exp(-0.5 * q))
@@ -48,6 +70,9 @@ class RefRF:
         self.sum_e_cv2 = np.zeros(n)
         self.sum_e2 = 0.0
         self.lam = np.full(n, p["init_lambda"])
+        # Memory traces of the full metric gradient (dist_gradient="full").
+        self.H = np.zeros(n)
+        self.Rt = np.zeros(n)
 
     def projections(self, z):
         """s_r and the residual input xres_r entering each projection r."""
@@ -99,10 +124,34 @@ class RefRF:
         if self.n_data[0] > 2 * n:
             self.trust = True
 
-        if p["update_D"]:
+        if p["update_D"] and p["dist_gradient"] == "leading":
             h = w * np.sum(s**2 / self.SS[:R])
             if h < 1.0:
-                self._metric_step(w, dx, q, e_cv[R - 1], p)
+                E = self.sum_e_cv2[R - 1]
+                W = self.sum_w[R - 1]
+                self._metric_step(w, dx, q, (e_cv[R - 1] ** 2 - E / W) / W, p)
+        elif p["update_D"]:
+            # Full gradient: the sample's projections and residual under the updated model.
+            s_new, _ = self.projections(z)
+            e_new = yres - self.beta[:R] @ s_new
+            ok = derivative_ok(self.n_data[:R], self.lam[0])
+            if ok[0]:
+                h = w * np.sum(np.where(ok, s_new**2 / self.SS[:R], 0.0))
+                if h < 1.0:
+                    E = self.sum_e_cv2[R - 1]
+                    W = self.sum_w[R - 1]
+                    ecv = e_cv[R - 1]
+                    dJ1dw = dJ1_dw_full(
+                        ecv, e_new, s_new, self.SS[:R], self.H[:R], self.Rt[:R], E, W, ok
+                    )
+                    tm = self._metric_step(w, dx, q, dJ1dw, p)
+                    # The traces take this sample after its own gradient (they hold the earlier
+                    # samples), with the transient multiplier, forgetting with λ_r.
+                    lam = self.lam[:R]
+                    H = lam * self.H[:R] + (w / (1.0 - h)) * s_new * ecv * tm
+                    Rt = lam * self.Rt[:R] + (w**2 * ecv**2 / (1.0 - h)) * s_new**2 * tm
+                    self.H[:R] = np.where(ok, H, self.H[:R])
+                    self.Rt[:R] = np.where(ok, Rt, self.Rt[:R])
 
         self.lam[:R] = p["tau_lambda"] * self.lam[:R] + p["final_lambda"] * (1 - p["tau_lambda"])
 
@@ -111,13 +160,13 @@ class RefRF:
             if mse[R - 1] < p["add_threshold"] * mse[R - 2]:
                 self.nreg += 1
 
-    def _metric_step(self, w, dx, q, e_cv, p):
+    def _metric_step(self, w, dx, q, dJ1dw, p):
+        """One step on M down ∂J/∂M = ∂J1/∂w ∂w/∂M + penalty; returns the transient multiplier."""
         n = dx.size
         R = self.nreg
         E = self.sum_e_cv2[R - 1]
         W = self.sum_w[R - 1]
         tm = min((self.sum_e2 / (E + 1e-10)) ** 4, 1.0)
-        dJ1dw = (e_cv**2 - E / W) / W
         d2J1dw2 = -2.0 * dJ1dw / W
         if p["kernel"] == "gaussian":
             dwdq, ddwdqdq = -0.5 * w, 0.25 * w
@@ -126,7 +175,7 @@ class RefRF:
         penalty = p["penalty"] / n
         M, D = self.M, self.D
         # Gradients over all elements; only the free ones (upper triangle / diagonal) are used.
-        dq = 2.0 * np.outer(M @ dx, dx)
+        dq = dq_dM(M, dx)
         dwdM = dwdq * dq
         grad = dJ1dw * dwdM + (w / W) * 4.0 * penalty * (M @ D)
         ddq = 2.0 * np.outer(np.ones(n), dx**2)
@@ -159,6 +208,7 @@ class RefRF:
         self.D = M.T @ M
         if p["diag_only"]:
             self.D = np.diag(np.diag(self.D))
+        return tm
 
 
 class RefLWPR:
@@ -179,6 +229,7 @@ class RefLWPR:
             init_S2=1e-10,
             add_threshold=0.5,
             kernel="gaussian",
+            dist_gradient="leading",
         )
         p.update(params)
         self.p = p

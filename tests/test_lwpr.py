@@ -16,7 +16,7 @@ from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotF
 from interrobot.learners import _lwpr_kernels as K
 from interrobot.learners.lwpr import LWPR, load
 
-from .lwpr_reference import RefLWPR
+from .lwpr_reference import RefLWPR, dJ1_dw_full, dq_dM
 
 
 def _stream(n_in: int, n_out: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -51,6 +51,8 @@ REF_CASES = [
     dict(n_in=3, n_out=2, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
     dict(n_in=1, n_out=1, norm_in=0.5, norm_out=2.0),
 ]
+# Every configuration again with the full metric gradient.
+REF_CASES += [dict(c, dist_gradient="full") for c in REF_CASES if c.get("update_D", True)]
 
 
 @pytest.mark.parametrize(
@@ -103,6 +105,8 @@ def test_matches_reference(case):
                 ("sum_w", b.sum_w[:R]),
                 ("sum_e_cv2", b.sum_e_cv2[:R]),
                 ("lam", b.lam[:R]),
+                ("H", b.H[:R]),
+                ("R", b.Rt[:R]),
             ]:
                 np.testing.assert_allclose(a[key], value, rtol=1e-9, atol=1e-9, err_msg=key)
 
@@ -119,6 +123,70 @@ def test_reference_case_exercises_the_features():
     assert any(rf["nreg"] > 2 for rf in rfs)
     assert any(not np.allclose(rf["D"], 20.0 * np.eye(3)) for rf in rfs)
     assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rfs)  # full metric really off-diagonal
+    # The full gradient's traces are really in use, and the two forms really differ.
+    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="full").fit(X, Y)
+    frfs = f.receptive_fields(0)
+    assert sum(np.any(rf["H"] != 0) and np.any(rf["R"] != 0) for rf in frfs) >= 2
+    lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False).fit(X, Y)
+    assert not np.allclose(f.predict(X[:50]), lead.predict(X[:50]), atol=1e-6)
+
+
+def _loo_cost(w, s, y):
+    """Leave-one-out cost J1 = Σ w e_cv² / Σ w of a weighted regression y ≈ β s through 0."""
+    SS = np.sum(w * s * s)
+    beta = np.sum(w * s * y) / SS
+    e_cv = (y - beta * s) / (1.0 - w * s * s / SS)
+    return np.sum(w * e_cv**2) / np.sum(w)
+
+
+def _loo_dJ_dw(w, s, y, i):
+    """∂J1/∂w_i by the full formula, with H and R summed exactly over the other samples."""
+    SS = np.sum(w * s * s)
+    beta = np.sum(w * s * y) / SS
+    h = w * s * s / SS
+    e = y - beta * s
+    e_cv = e / (1.0 - h)
+    others = np.arange(w.size) != i
+    H = np.sum((w * s * e_cv / (1.0 - h))[others])
+    R = np.sum((w**2 * s**2 * e_cv**2 / (1.0 - h))[others])
+    E, W = np.sum(w * e_cv**2), np.sum(w)
+    ok = np.ones(1, dtype=bool)
+    return dJ1_dw_full(e_cv[i], e[i], s[i : i + 1], np.array([SS]), [H], [R], E, W, ok)
+
+
+def test_full_metric_gradient_matches_finite_differences():
+    """On a small RF (2 inputs, full M, one projection along a fixed direction) the full
+    gradient Σ_i ∂J1/∂w_i ∂w_i/∂M equals the finite-difference gradient of the leave-one-out
+    cost J1(M); the leading term alone does not."""
+    rng = np.random.default_rng(4)
+    N = 12
+    X = rng.uniform(-0.5, 0.5, size=(N, 2))
+    s = X @ np.array([0.8, 0.6])
+    y = 1.5 * s + 0.3 * np.sin(7 * X[:, 0]) + 0.05 * rng.normal(size=N)
+    M = np.array([[2.0, 0.4], [0.0, 1.5]])
+
+    def weights(M):
+        return np.exp(-0.5 * np.sum((X @ M.T) ** 2, axis=1))
+
+    w = weights(M)
+    # ∂J1/∂w_i against central differences in w_i.
+    for i in range(N):
+        dw = np.zeros(N)
+        dw[i] = 1e-6
+        fd = (_loo_cost(w + dw, s, y) - _loo_cost(w - dw, s, y)) / 2e-6
+        np.testing.assert_allclose(_loo_dJ_dw(w, s, y, i), fd, rtol=1e-6, atol=1e-9)
+    # The chain rule through the Gaussian activation, over the free (upper) elements of M.
+    grad = sum(_loo_dJ_dw(w, s, y, i) * (-0.5 * w[i]) * dq_dM(M, X[i]) for i in range(N))
+    SS = np.sum(w * s * s)
+    e_cv = (y - np.sum(w * s * y) / SS * s) / (1.0 - w * s * s / SS)
+    E, W = np.sum(w * e_cv**2), np.sum(w)
+    lead = sum((e_cv[i] ** 2 - E / W) / W * (-0.5 * w[i]) * dq_dM(M, X[i]) for i in range(N))
+    for a, m in [(0, 0), (0, 1), (1, 1)]:
+        dM = np.zeros((2, 2))
+        dM[a, m] = 1e-6
+        fd = (_loo_cost(weights(M + dM), s, y) - _loo_cost(weights(M - dM), s, y)) / 2e-6
+        np.testing.assert_allclose(grad[a, m], fd, rtol=1e-6, atol=1e-9)
+        assert abs(lead[a, m] - fd) > 1e-3 * abs(fd)
 
 
 # ------------------------------------------------------------------ estimator contract
@@ -484,6 +552,7 @@ def test_not_fitted():
         (dict(norm_in=[1.0, -1.0]), r"norm_in must be a positive"),
         (dict(norm_out=[1.0, 1.0]), r"norm_out must be a positive finite scalar or \(1,\)"),
         (dict(kernel="triangle"), r"kernel must be one of \['bisquare', 'gaussian'\].*'triangle'"),
+        (dict(dist_gradient="half"), r"dist_gradient.*must be a str among.*'full'.*Got 'half'"),
         (dict(penalty=-1e-3), r"penalty must be in \[0, inf\); got -0.001"),
         (dict(init_lambda=1.5), r"init_lambda must be in \(0, 1\]; got 1.5"),
         (dict(final_lambda=0.0), r"final_lambda must be in \(0, 1\]"),

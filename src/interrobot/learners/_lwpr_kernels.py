@@ -43,7 +43,9 @@ SUMW = 5  # forgetting sum of w, per projection
 SECV2 = 6  # forgetting sum of w * e_cv_r^2 (leave-one-out residual after projection r)
 NDATA = 7  # forgetting count of samples seen, per projection
 LAM = 8  # forgetting factor lambda of projection r
-NVEC = 9
+HTR = 9  # full metric gradient: forgetting sum of w s_r e_cv / (1 - h) (the paper's H)
+RTR = 10  # full metric gradient: forgetting sum of w^2 s_r^2 e_cv^2 / (1 - h) (the paper's R)
+NVEC = 11
 
 # Slots of rf_sc: scalars.
 BETA0 = 0  # weighted output mean (intercept)
@@ -69,10 +71,14 @@ F_DIAG_ONLY = 9  # 0/1
 F_UPDATE_D = 10  # 0/1
 F_META = 11  # 0/1
 F_KERNEL = 12  # 0 Gaussian, 1 BiSquare
-NFPRM = 13
+F_DIST_GRAD = 13  # metric gradient: 0 leading term, 1 full (H and R terms)
+NFPRM = 14
 
 GAUSSIAN = 0
 BISQUARE = 1
+
+GRAD_LEADING = 0
+GRAD_FULL = 1
 
 # Every kernel is compiled without NRT reference counting (numba's _nrt=False): they allocate
 # nothing and only index caller-owned arrays, and with counting on, each pass of an array to a
@@ -198,7 +204,8 @@ W_TGT = 3  # regression target of projection r
 W_MDX = 4  # M dx
 W_DX = 5  # input relative to the RF's centre
 W_XN = 6  # normalised input
-W_XRES = 7  # rows W_XRES + r: residual input entering projection r
+W_SN = 7  # projections s_r under the updated model (full metric gradient)
+W_XRES = 8  # rows W_XRES + r: residual input entering projection r
 # then rows W_XRES + n + a: (M D)[a, :]
 
 
@@ -298,6 +305,72 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
 
 
 @_jit
+def _metric_full(o, k, w, q, dx, yres, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws):
+    """The metric step with the full gradient of the leave-one-out cost (VDS 2005, appendix):
+    dJ1/dw = (e_cv^2 - E/W - sum_r [2 e Ps_r H_r + 2 Ps_r^2 R_r]) / W, Ps_r = s_r / SS_r, with the
+    sample's projections s and residual e under the updated model; then the traces H and R take
+    the sample. Only projections with n_r (1 - lambda_0) > 0.1 enter; none while the first one has
+    not (the RF's first ~100 updates at lambda = 0.999), as in the reference library."""
+    n = dx.shape[0]
+    nreg = rf_int[o, k, NREG]
+    last = nreg - 1
+    lam0 = rf_vec[o, k, LAM, 0]
+    if not rf_vec[o, k, NDATA, 0] * (1.0 - lam0) > 0.1:
+        return
+    # Projections of z (ws[W_Z], unchanged since the means update) under the updated U and P.
+    for i in range(n):
+        ws[W_XRES, i] = ws[W_Z, i]
+    e = yres
+    h = 0.0
+    for r in range(nreg):
+        sr = 0.0
+        for i in range(n):
+            sr += rf_mat[o, k, U_, r, i] * ws[W_XRES + r, i]
+        ws[W_SN, r] = sr
+        if r + 1 < nreg:
+            for i in range(n):
+                ws[W_XRES + r + 1, i] = ws[W_XRES + r, i] - sr * rf_mat[o, k, P_, r, i]
+        e -= rf_vec[o, k, BETA, r] * sr
+        if rf_vec[o, k, NDATA, r] * (1.0 - lam0) > 0.1:
+            h += sr * sr / rf_vec[o, k, SSS2, r]
+    h *= w
+    if not h < 1.0:  # the leave-one-out residual is undefined
+        return
+    e_cv = ws[W_ECV, last]
+    E = rf_vec[o, k, SECV2, last]
+    W = rf_vec[o, k, SUMW, last]
+    ratio = sum_e2 / (E + 1e-10)
+    tm = ratio * ratio * ratio * ratio
+    if tm > 1.0:
+        tm = 1.0
+    acc = e_cv * e_cv - E / W
+    for r in range(nreg):
+        if rf_vec[o, k, NDATA, r] * (1.0 - lam0) > 0.1:
+            ps = ws[W_SN, r] / rf_vec[o, k, SSS2, r]
+            acc -= 2.0 * ps * e * rf_vec[o, k, HTR, r] + 2.0 * ps * ps * rf_vec[o, k, RTR, r]
+    dJ1dw = acc / W
+    d2J1dw2 = -2.0 * dJ1dw / W
+    if int(fprm[F_KERNEL]) == GAUSSIAN:
+        dwdq = -0.5 * w
+        ddwdqdq = 0.25 * w
+    else:
+        dwdq = -0.5 * (1.0 - 0.25 * q)
+        ddwdqdq = 0.125
+    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws)
+    for i in range(n):
+        rf_md[o, k, i] = rf_M[o, k, i, i]
+    # The traces take this sample after its own gradient (they hold the earlier samples).
+    gh = w / (1.0 - h) * e_cv * tm
+    gr = w * w * e_cv * e_cv / (1.0 - h) * tm
+    for r in range(nreg):
+        if rf_vec[o, k, NDATA, r] * (1.0 - lam0) > 0.1:
+            lr = rf_vec[o, k, LAM, r]
+            sr = ws[W_SN, r]
+            rf_vec[o, k, HTR, r] = lr * rf_vec[o, k, HTR, r] + gh * sr
+            rf_vec[o, k, RTR, r] = lr * rf_vec[o, k, RTR, r] + gr * sr * sr
+
+
+@_jit
 def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """Incorporate (xn, yn) with activation w into RF k of output o: one incremental PLS step,
     the distance-metric step, the forgetting schedule and possibly a new projection."""
@@ -372,11 +445,13 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
         rf_int[o, k, TRUST] = 1
 
     # 4. Distance metric: a stochastic gradient step on the leave-one-out cost J = E / W (plus the
-    #    penalty), through this sample's activation: dJ/dw = (e_cv^2 - E / W) / W, i.e. a sample
-    #    predicted worse than the RF's average pulls the RF away from itself. The paper's two
-    #    corrections (via the other samples' coefficients and leverages) are left out: see the
-    #    "Distance metric" section of docs/lwpr.md for why.
-    if fprm[F_UPDATE_D] > 0.5:
+    #    penalty), through this sample's activation. Leading term: dJ/dw = (e_cv^2 - E / W) / W,
+    #    i.e. a sample predicted worse than the RF's average pulls the RF away from itself. The
+    #    full form adds the change this weight causes in the other samples' leave-one-out
+    #    residuals (traces H and R): see the "Distance metric" section of docs/lwpr.md.
+    if fprm[F_UPDATE_D] > 0.5 and int(fprm[F_DIST_GRAD]) == GRAD_FULL:
+        _metric_full(o, k, w, q, dx, yres, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws)
+    elif fprm[F_UPDATE_D] > 0.5:
         h = 0.0  # leverage of this sample in the updated univariate regressions
         for r in range(nreg):
             sr = ws[W_S, r]

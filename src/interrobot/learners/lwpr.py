@@ -32,13 +32,16 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.validation import StrOptions, validate_params
 
 __all__ = ["LWPR", "load"]
 
 FILE_FORMAT = "interrobot-lwpr"
-FILE_VERSION = 1
+# 2: rf_vec gained the H and R traces of the full metric gradient, fprm the dist_gradient slot.
+FILE_VERSION = 2
 _INITIAL_CAPACITY = 16
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
+_DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
 _STATE = (
     "gstat",
@@ -85,6 +88,9 @@ class LWPR(RegressorMixin, BaseEstimator):
             expected range of each input.
         norm_out: Output scale(s): the model sees y / norm_out; > 0, scalar or (n_outputs,).
         kernel: "gaussian" or "bisquare".
+        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "leading" (the
+            sample's own term only) or "full" (with the H and R memory traces of the paper's
+            appendix, as in the reference library). See docs/lwpr.md.
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -94,6 +100,12 @@ class LWPR(RegressorMixin, BaseEstimator):
         n_data_: Number of training samples seen.
         mean_x_, var_x_: (n,) mean and variance of the raw training inputs.
     """
+
+    # Declarative constraints (interrobot.validation); the other parameters are checked by
+    # _validated, which also brings the array-valued ones to their final shape.
+    _parameter_constraints: dict[str, list[Any]] = {
+        "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
+    }
 
     def __init__(
         self,
@@ -115,6 +127,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         kernel: str = "gaussian",
+        dist_gradient: str = "leading",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -133,6 +146,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self.norm_in = norm_in
         self.norm_out = norm_out
         self.kernel = kernel
+        self.dist_gradient = dist_gradient
 
     # ------------------------------------------------------------------ training
 
@@ -294,7 +308,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         """Copies of the RFs of one output, in normalised units, for inspection and tests.
 
         Keys: c, D, M, alpha, nreg, trustworthy, beta0, beta (nreg,), mean_x, var_x, U, P
-        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam (nreg,), sum_e2.
+        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam, H, R (nreg,), sum_e2.
         """
         self._check_fitted()
         if not 0 <= output < self.n_outputs_:
@@ -327,6 +341,8 @@ class LWPR(RegressorMixin, BaseEstimator):
                     n_data=vec[K.NDATA, :R].copy(),
                     sum_e_cv2=vec[K.SECV2, :R].copy(),
                     lam=vec[K.LAM, :R].copy(),
+                    H=vec[K.HTR, :R].copy(),
+                    R=vec[K.RTR, :R].copy(),
                 )
             )
         return out
@@ -437,6 +453,7 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     def _initialize(self, n: int, n_out: int, y_1d: bool) -> None:
         """Validate the hyper-parameters for n inputs and n_out outputs, allocate the state."""
+        validate_params(self)
         p = _validated(self.get_params(), n, n_out)
         fprm = np.zeros(K.NFPRM)
         fprm[K.F_W_GEN] = p["w_gen"]
@@ -452,6 +469,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         fprm[K.F_UPDATE_D] = float(p["update_D"])
         fprm[K.F_META] = float(p["meta"])
         fprm[K.F_KERNEL] = float(_KERNELS[p["kernel"]])
+        fprm[K.F_DIST_GRAD] = float(_DIST_GRADIENTS[self.dist_gradient])
         self._s_fprm = fprm
         self._s_init_D = p["init_D"]
         self._s_init_M = np.ascontiguousarray(np.linalg.cholesky(p["init_D"]).T)
