@@ -105,6 +105,7 @@ class RefRF:
         partial = np.cumsum(self.beta[:R] * s)
         e_cv = yres - partial
         target = np.concatenate(([yres], e_cv[:-1]))
+        full = p["dist_gradient"] == "full"
         for r in range(R):
             lr = self.lam[r]
             self.SXY[r] = lr * self.SXY[r] + w * target[r] * xres[r]
@@ -118,9 +119,19 @@ class RefRF:
             self.P[r] = self.SSX[r] / self.SS[r]
             self.sum_w[r] = lr * self.sum_w[r] + w
             self.n_data[r] = lr * self.n_data[r] + 1
-            self.sum_e_cv2[r] = lr * self.sum_e_cv2[r] + w * e_cv[r] ** 2
-        e = target[R - 1] - self.beta[R - 1] * s[R - 1]  # training residual after the update
-        self.sum_e2 = self.lam[R - 1] * self.sum_e2 + w * e**2
+            if not full:
+                self.sum_e_cv2[r] = lr * self.sum_e_cv2[r] + w * e_cv[r] ** 2
+        if not full:
+            e = target[R - 1] - self.beta[R - 1] * s[R - 1]  # training residual after the update
+            self.sum_e2 = self.lam[R - 1] * self.sum_e2 + w * e**2
+        else:
+            # The reference library's error statistics: the residual under the updated model, and
+            # both sums only once the RF has seen enough data (its first residuals are junk).
+            s_new, _ = self.projections(z)
+            e_new = yres - self.beta[:R] @ s_new
+            if derivative_ok(self.n_data[0], self.lam[0]):
+                self.sum_e_cv2[:R] = self.lam[:R] * self.sum_e_cv2[:R] + w * e_cv**2
+                self.sum_e2 = self.lam[R - 1] * self.sum_e2 + w * e_new**2
         if self.n_data[0] > 2 * n:
             self.trust = True
 
@@ -131,9 +142,7 @@ class RefRF:
                 W = self.sum_w[R - 1]
                 self._metric_step(w, dx, q, (e_cv[R - 1] ** 2 - E / W) / W, p)
         elif p["update_D"]:
-            # Full gradient: the sample's projections and residual under the updated model.
-            s_new, _ = self.projections(z)
-            e_new = yres - self.beta[:R] @ s_new
+            # Full gradient, with the sample's projections and residual under the updated model.
             ok = derivative_ok(self.n_data[:R], self.lam[0])
             if ok[0]:
                 h = w * np.sum(np.where(ok, s_new**2 / self.SS[:R], 0.0))
@@ -229,7 +238,7 @@ class RefLWPR:
             init_S2=1e-10,
             add_threshold=0.5,
             kernel="gaussian",
-            dist_gradient="leading",
+            dist_gradient="full",
         )
         p.update(params)
         self.p = p
@@ -298,7 +307,8 @@ class RefLWPR:
             if ws:
                 ws, ys, vs = np.array(ws), np.array(ys), np.array(vs)
                 mean = ws @ ys / ws.sum()
-                var = ws @ (vs + ys**2) / ws.sum() - mean**2
+                a = ys[0]  # moments about the first local prediction (as the kernel)
+                var = ws @ (vs + (ys - a) ** 2) / ws.sum() - (mean - a) ** 2
                 y[o] = mean * self.norm_out[o]
                 conf[o] = np.sqrt(max(var, 0.0)) * self.norm_out[o]
         return y, conf

@@ -51,8 +51,8 @@ REF_CASES = [
     dict(n_in=3, n_out=2, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
     dict(n_in=1, n_out=1, norm_in=0.5, norm_out=2.0),
 ]
-# Every configuration again with the full metric gradient.
-REF_CASES += [dict(c, dist_gradient="full") for c in REF_CASES if c.get("update_D", True)]
+# Every configuration again with the leading-term metric gradient (the default is "full").
+REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("update_D", True)]
 
 
 @pytest.mark.parametrize(
@@ -124,10 +124,11 @@ def test_reference_case_exercises_the_features():
     assert any(not np.allclose(rf["D"], 20.0 * np.eye(3)) for rf in rfs)
     assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rfs)  # full metric really off-diagonal
     # The full gradient's traces are really in use, and the two forms really differ.
-    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="full").fit(X, Y)
+    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False).fit(X, Y)
     frfs = f.receptive_fields(0)
     assert sum(np.any(rf["H"] != 0) and np.any(rf["R"] != 0) for rf in frfs) >= 2
-    lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False).fit(X, Y)
+    lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="leading")
+    lead.fit(X, Y)
     assert not np.allclose(f.predict(X[:50]), lead.predict(X[:50]), atol=1e-6)
 
 
@@ -622,14 +623,17 @@ def test_two_link_inverse_dynamics_from_mujoco():
     m.fit(X[:18_000], tau[:18_000])
     err = m.predict(X[18_000:]) - tau[18_000:]
     nmse = np.mean(err**2, axis=0) / np.var(tau[18_000:], axis=0)
-    assert (nmse < 0.02).all(), nmse  # measured 0.0037 and 0.0079, with 97 RFs per joint
+    assert (nmse < 0.02).all(), nmse  # measured 0.0043 and 0.0094, with 97 RFs per joint
 
 
-def test_meta_learning_rates_adapt_and_stay_finite():
+@pytest.mark.parametrize("grad", ["full", "leading"])
+def test_meta_learning_rates_adapt_and_stay_finite(grad):
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, size=(500, 2))
     y = cross2d(X) + rng.normal(0, 0.1, size=500)
-    m = LWPR(init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True, diag_only=False)
+    m = LWPR(
+        init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True, diag_only=False, dist_gradient=grad
+    )
     for _ in range(20):
         order = rng.permutation(500)
         m.partial_fit(X[order], y[order])
@@ -637,7 +641,9 @@ def test_meta_learning_rates_adapt_and_stay_finite():
     alpha = np.array([np.triu(rf["alpha"]) for rf in rfs])
     free = np.array([np.triu(np.ones((2, 2), dtype=bool)) for _ in rfs])
     assert np.isfinite(alpha).all() and (alpha[free] > 0).all()
-    assert alpha[free].max() > 2 * 250.0 and alpha[free].min() < 250.0 / 2  # really adapted
+    # Really adapted, both ways (full: 243-2030 measured; leading: below 125 and above 500).
+    low = 250.0 if grad == "full" else 250.0 / 2
+    assert alpha[free].max() > 2 * 250.0 and alpha[free].min() < low
     assert all(np.isfinite(rf["M"]).all() for rf in rfs)
 
 
@@ -660,7 +666,8 @@ def test_module_docstring_example():
 
 
 def test_cross_2d_benchmark():
-    """The LWPR docs' benchmark: 500 noisy points x 20 epochs; mean nMSE over 5 seeds <= 0.06."""
+    """The LWPR docs' benchmark: 500 noisy points x 20 epochs; mean nMSE over 5 seeds <= 0.04
+    (the reference library: 0.038), no seed above 0.06, 35-60 RFs."""
     g = np.linspace(-1, 1, 41)
     grid = np.array(np.meshgrid(g, g)).reshape(2, -1).T
     truth = cross2d(grid)
@@ -675,5 +682,6 @@ def test_cross_2d_benchmark():
             m.partial_fit(X[order], y[order])
         nmse.append(np.mean((m.predict(grid) - truth) ** 2) / np.var(truth))
         n_rf.append(int(m.n_receptive_fields_[0]))
-    assert np.mean(nmse) <= 0.06, (nmse, n_rf)
-    assert all(30 <= k <= 60 for k in n_rf), n_rf
+    assert np.mean(nmse) <= 0.040, (nmse, n_rf)  # measured 0.0386
+    assert max(nmse) <= 0.060, (nmse, n_rf)
+    assert all(35 <= k <= 60 for k in n_rf), n_rf

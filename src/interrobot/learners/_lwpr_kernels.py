@@ -305,7 +305,27 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
 
 
 @_jit
-def _metric_full(o, k, w, q, dx, yres, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws):
+def _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws):
+    """The sample's projections under the updated U and P into ws[W_SN] (z = ws[W_Z], unchanged
+    since the means update), and its residual yres - sum_r beta_r s_r under the updated model."""
+    n = ws.shape[1]
+    for i in range(n):
+        ws[W_XRES, i] = ws[W_Z, i]
+    e = yres
+    for r in range(nreg):
+        sr = 0.0
+        for i in range(n):
+            sr += rf_mat[o, k, U_, r, i] * ws[W_XRES + r, i]
+        ws[W_SN, r] = sr
+        if r + 1 < nreg:
+            for i in range(n):
+                ws[W_XRES + r + 1, i] = ws[W_XRES + r, i] - sr * rf_mat[o, k, P_, r, i]
+        e -= rf_vec[o, k, BETA, r] * sr
+    return e
+
+
+@_jit
+def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws):
     """The metric step with the full gradient of the leave-one-out cost (VDS 2005, appendix):
     dJ1/dw = (e_cv^2 - E/W - sum_r [2 e Ps_r H_r + 2 Ps_r^2 R_r]) / W, Ps_r = s_r / SS_r, with the
     sample's projections s and residual e under the updated model; then the traces H and R take
@@ -317,20 +337,10 @@ def _metric_full(o, k, w, q, dx, yres, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec
     lam0 = rf_vec[o, k, LAM, 0]
     if not rf_vec[o, k, NDATA, 0] * (1.0 - lam0) > 0.1:
         return
-    # Projections of z (ws[W_Z], unchanged since the means update) under the updated U and P.
-    for i in range(n):
-        ws[W_XRES, i] = ws[W_Z, i]
-    e = yres
+    # ws[W_SN] and e: the sample's projections and residual under the updated model.
     h = 0.0
     for r in range(nreg):
-        sr = 0.0
-        for i in range(n):
-            sr += rf_mat[o, k, U_, r, i] * ws[W_XRES + r, i]
-        ws[W_SN, r] = sr
-        if r + 1 < nreg:
-            for i in range(n):
-                ws[W_XRES + r + 1, i] = ws[W_XRES + r, i] - sr * rf_mat[o, k, P_, r, i]
-        e -= rf_vec[o, k, BETA, r] * sr
+        sr = ws[W_SN, r]
         if rf_vec[o, k, NDATA, r] * (1.0 - lam0) > 0.1:
             h += sr * sr / rf_vec[o, k, SSS2, r]
     h *= w
@@ -408,6 +418,7 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
         ws[W_ECV, r] = yres - acc
 
     # 3. One step of incremental weighted PLS, every statistic forgetting with its own lambda.
+    full = int(fprm[F_DIST_GRAD]) == GRAD_FULL
     e = 0.0
     for r in range(nreg):
         lr = rf_vec[o, k, LAM, r]
@@ -436,11 +447,25 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
         e = tr - b * sr  # training residual after projection r, updated model
         rf_vec[o, k, SUMW, r] = lr * rf_vec[o, k, SUMW, r] + w
         rf_vec[o, k, NDATA, r] = lr * rf_vec[o, k, NDATA, r] + 1.0
-        ecv = ws[W_ECV, r]
-        rf_vec[o, k, SECV2, r] = lr * rf_vec[o, k, SECV2, r] + w * ecv * ecv
+        if not full:
+            ecv = ws[W_ECV, r]
+            rf_vec[o, k, SECV2, r] = lr * rf_vec[o, k, SECV2, r] + w * ecv * ecv
     last = nreg - 1
-    sum_e2 = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
-    rf_sc[o, k, SUME2] = sum_e2
+    if not full:
+        sum_e2 = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
+        rf_sc[o, k, SUME2] = sum_e2
+    else:
+        # The reference library's error statistics: the residual under the updated model, and
+        # both sums only once the RF has seen enough data (its first residuals are junk, and
+        # counted from the start they held the step scale tm and E / W wrong for long).
+        e = _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws)
+        if rf_vec[o, k, NDATA, 0] * (1.0 - rf_vec[o, k, LAM, 0]) > 0.1:
+            for r in range(nreg):
+                ecv = ws[W_ECV, r]
+                v = rf_vec[o, k, LAM, r] * rf_vec[o, k, SECV2, r] + w * ecv * ecv
+                rf_vec[o, k, SECV2, r] = v
+            rf_sc[o, k, SUME2] = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
+        sum_e2 = rf_sc[o, k, SUME2]
     if rf_vec[o, k, NDATA, 0] > 2.0 * n:
         rf_int[o, k, TRUST] = 1
 
@@ -450,7 +475,7 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
     #    full form adds the change this weight causes in the other samples' leave-one-out
     #    residuals (traces H and R): see the "Distance metric" section of docs/lwpr.md.
     if fprm[F_UPDATE_D] > 0.5 and int(fprm[F_DIST_GRAD]) == GRAD_FULL:
-        _metric_full(o, k, w, q, dx, yres, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws)
+        _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws)
     elif fprm[F_UPDATE_D] > 0.5:
         h = 0.0  # leverage of this sample in the updated univariate regressions
         for r in range(nreg):
@@ -771,6 +796,10 @@ def predict_batch(
             sw = 0.0
             sy = 0.0
             sv = 0.0
+            # Second moments about the first local prediction (shift), not about 0: where the
+            # local predictions agree and their variances are ~0 (young RFs), sv / sw - yp^2
+            # about 0 would be pure cancellation, and its square root 1e-9 of noise.
+            shift = 0.0
             for k in range(n_rf[o]):
                 q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
@@ -779,14 +808,16 @@ def predict_batch(
                 if w <= cutoff:
                     continue
                 yk, var_k = _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws)
+                if sw == 0.0:
+                    shift = yk
                 sw += w
                 sy += w * yk
-                sv += w * (var_k + yk * yk)
+                sv += w * (var_k + (yk - shift) * (yk - shift))
             if sw > 0.0:
                 yp = sy / sw
                 Yp[i, o] = yp * norm_out[o]
                 if want_conf:
-                    var = sv / sw - yp * yp
+                    var = sv / sw - (yp - shift) * (yp - shift)
                     Conf[i, o] = math.sqrt(var if var > 0.0 else 0.0) * norm_out[o]
             else:
                 Yp[i, o] = 0.0

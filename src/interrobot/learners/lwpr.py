@@ -88,9 +88,10 @@ class LWPR(RegressorMixin, BaseEstimator):
             expected range of each input.
         norm_out: Output scale(s): the model sees y / norm_out; > 0, scalar or (n_outputs,).
         kernel: "gaussian" or "bisquare".
-        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "leading" (the
-            sample's own term only) or "full" (with the H and R memory traces of the paper's
-            appendix, as in the reference library). See docs/lwpr.md.
+        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "full" (the paper's,
+            with the H and R memory traces and the reference library's error statistics) or
+            "leading" (the sample's own term only; this package's default before 0.1.0's
+            release). See docs/lwpr.md.
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -127,7 +128,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         kernel: str = "gaussian",
-        dist_gradient: str = "leading",
+        dist_gradient: str = "full",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
