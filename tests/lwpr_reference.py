@@ -284,6 +284,14 @@ class RefLWPR:
                     rfs[victim] = last
                 self.n_pruned[o] += 1
 
+    def discount(self, f):
+        """Every forgetting sum times f (one forgetting step with λ = f, without a sample)."""
+        for rfs in self.rfs:
+            for rf in rfs:
+                for name in ("SXY", "SSX", "SS", "SY", "sum_w", "n_data", "sum_e_cv2", "H", "Rt"):
+                    setattr(rf, name, getattr(rf, name) * f)
+                rf.sum_e2 *= f
+
     def predict(self, x, cutoff=0.001):
         """(y, conf): the weighted mean of the trustworthy local predictions, and the standard
         deviation of the mixture of local predictive distributions."""

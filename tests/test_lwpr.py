@@ -190,6 +190,50 @@ def test_full_metric_gradient_matches_finite_differences():
         assert abs(lead[a, m] - fd) > 1e-3 * abs(fd)
 
 
+@pytest.mark.parametrize("grad", ["full", "leading"])
+def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
+    X, Y = _stream(2, 2, 400, seed=8)
+    kw = dict(dist_gradient=grad, diag_only=False)
+    model = LWPR(init_D=20.0, init_alpha=100.0, **kw).fit(X[:300], Y[:300])
+    ref = RefLWPR(2, 2, 20.0 * np.eye(2), np.full((2, 2), 100.0), **kw)
+    for x, y in zip(X[:300], Y[:300], strict=True):
+        ref.update(x, y)
+    before = [model.receptive_fields(o) for o in range(2)]
+    Q = X[300:360]
+    y0 = model.predict(Q)
+    assert model.discount(0.25) is model
+    np.testing.assert_array_equal(model.predict(Q), y0)  # predictions unchanged
+    scaled = ("SS", "SY", "sum_w", "n_data", "sum_e_cv2", "sum_e2", "H", "R")
+    for o in range(2):
+        for a, b in zip(model.receptive_fields(o), before[o], strict=True):
+            for key, value in b.items():
+                expected = 0.25 * value if key in scaled else value
+                np.testing.assert_array_equal(a[key], expected, err_msg=key)
+    # The next sample's weighted mean: old data weigh 0.25 of λ₀Σw against the new sample.
+    rf = model.receptive_fields(0)[0]
+    x_new = rf["c"] + 0.01
+    w = np.exp(-0.5 * (x_new - rf["c"]) @ rf["D"] @ (x_new - rf["c"]))
+    w_old = rf["lam"][0] * rf["sum_w"][0]
+    model.partial_fit(x_new, np.zeros(2))
+    np.testing.assert_allclose(
+        model.receptive_fields(0)[0]["mean_x"], (w_old * rf["mean_x"] + w * x_new) / (w_old + w)
+    )
+    # Against the reference, after the discount and 100 more samples.
+    ref.discount(0.25)
+    ref.update(x_new, np.zeros(2))
+    model.partial_fit(X[300:], Y[300:])
+    for x, y in zip(X[300:], Y[300:], strict=True):
+        ref.update(x, y)
+    np.testing.assert_allclose(model.predict(Q), [ref.predict(q)[0] for q in Q], atol=1e-9)
+    for o in range(2):
+        for a, b in zip(model.receptive_fields(o), ref.rfs[o], strict=True):
+            np.testing.assert_allclose(a["M"], b.M, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(a["sum_w"], b.sum_w[: b.nreg], rtol=1e-9, atol=1e-9)
+    for bad in (0.0, 1.5, float("nan"), "x"):
+        with pytest.raises(InvalidParameterError, match="factor must be"):
+            model.discount(bad)
+
+
 # ------------------------------------------------------------------ estimator contract
 
 

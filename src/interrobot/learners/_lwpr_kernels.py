@@ -543,6 +543,23 @@ def _copy_rf(o, src, dst, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int):
 
 
 @_jit
+def discount(factor, n_rf, rf_mat, rf_vec, rf_sc):
+    """Multiply every sum that forgetting decays by factor, in every RF of every output: what one
+    forgetting step with lambda = factor does, without a new sample. Ratios of these sums (beta,
+    P, U, means, variances) and the RFs' shapes are unchanged."""
+    n = rf_vec.shape[3]
+    for o in range(n_rf.shape[0]):
+        for k in range(n_rf[o]):
+            for r in range(n):
+                for slot in (SSS2, SSY, SUMW, SECV2, NDATA, HTR, RTR):
+                    rf_vec[o, k, slot, r] *= factor
+                for i in range(n):
+                    rf_mat[o, k, SXY, r, i] *= factor
+                    rf_mat[o, k, SSX, r, i] *= factor
+            rf_sc[o, k, SUME2] *= factor
+
+
+@_jit
 def prune_victim(o, k1, k2, rf_mat):
     """Of two overlapping RFs, the one to remove: the narrower one (larger trace of D), since the
     wider one already covers the region; on a tie the later one (larger index)."""

@@ -235,6 +235,31 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._grow()
             done = K.partial_fit_batch(X2, Y2, done, *self._k_fit)
 
+    def discount(self, factor: float) -> LWPR:
+        """Let the data seen so far count as ``factor`` of its weight against new data.
+
+        Multiplies every RF's forgetting sums (Σw, the sample counts, the PLS sums, the error
+        sums and the metric-gradient traces) by ``factor``, exactly what one forgetting step with
+        λ = factor does to them, without a sample; the model's predictions, centres and metrics
+        are unchanged. Used to set the prior strength of transferred data.
+
+        Args:
+            factor: Weight kept by the past data; in (0, 1].
+
+        Returns:
+            self.
+        """
+        self._check_fitted()
+        try:
+            f = float(factor)
+        except (TypeError, ValueError):
+            msg = f"factor must be a number in (0, 1]; got {factor!r}"
+            raise InvalidParameterError(msg) from None
+        if not 0.0 < f <= 1.0:
+            raise InvalidParameterError(f"factor must be in (0, 1]; got {factor!r}")
+        K.discount(f, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
+        return self
+
     # ---------------------------------------------------------------- prediction
 
     def predict(self, X: Any, return_conf: bool = False, cutoff: float = K.W_ACTIVE) -> Any:
