@@ -234,6 +234,28 @@ def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
             model.discount(bad)
 
 
+@pytest.mark.parametrize("kernel", ["gaussian", "bisquare"])
+def test_jacobian_matches_finite_differences(kernel):
+    X, Y = _stream(3, 2, 600, seed=12)
+    m = LWPR(init_D=10.0, init_alpha=50.0, norm_in=[1.0, 2.0, 0.5], norm_out=[1.0, 3.0])
+    m.set_params(kernel=kernel, diag_only=False).fit(X, Y)
+    assert (m.receptive_fields(0)[0]["nreg"] >= 2) and m.n_receptive_fields_.min() > 5
+    rng = np.random.default_rng(3)
+    for x in rng.uniform(-0.8, 0.8, size=(10, 3)):
+        J = m.jacobian(x)
+        assert J.shape == (2, 3) and np.abs(J).max() > 0.1
+        fd = np.empty((2, 3))
+        for j in range(3):
+            dx = np.zeros(3)
+            dx[j] = 1e-6
+            fd[:, j] = (m.predict(x + dx) - m.predict(x - dx)) / 2e-6
+        np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-6)
+    far = np.full(3, 50.0)
+    np.testing.assert_array_equal(m.jacobian(far), np.zeros((2, 3)))
+    with pytest.raises(InvalidInputError):
+        m.jacobian(X[:2])
+
+
 # ------------------------------------------------------------------ estimator contract
 
 

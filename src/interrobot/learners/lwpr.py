@@ -303,6 +303,66 @@ class LWPR(RegressorMixin, BaseEstimator):
             raise InvalidInputError("X must be finite (no NaN or inf)")
         return (Yp[0], Cf[0]) if return_conf else Yp[0]
 
+    def jacobian(self, x: Any, cutoff: float = K.W_ACTIVE) -> np.ndarray:
+        """∂prediction/∂input at one input x (n,): an (n_outputs, n) array, in the units of y
+        per unit of x; the exact derivative of :meth:`predict` (same RFs, same cutoff).
+
+        With ŷ = Σ w_k ŷ_k / Σ w_k: ∂ŷ/∂x = Σ_k [∂w_k (ŷ_k − ŷ) + w_k ∂ŷ_k] / Σ_k w_k, where
+        ∂w_k = (dw/dq) 2 D_k (x − c_k) and ∂ŷ_k follows the PLS projections. Zero where no RF
+        contributes. Plain NumPy (for controllers and analysis, not the 100 Hz loop).
+        """
+        self._check_fitted()
+        X2, one = self._check_x(x)
+        if not one:
+            raise InvalidInputError(f"jacobian expects one sample x of shape (n,); got {X2.shape}")
+        if not np.isfinite(X2).all():
+            raise InvalidInputError("X must be finite (no NaN or inf)")
+        n = self.n_features_in_
+        xn = X2[0] / self._s_norm_in
+        gaussian = int(self._s_fprm[K.F_KERNEL]) == K.GAUSSIAN
+        J = np.zeros((self.n_outputs_, n))
+        for o in range(self.n_outputs_):
+            sw, sy = 0.0, 0.0
+            terms = []
+            for k in range(int(self._s_n_rf[o])):
+                if not self._s_rf_int[o, k, K.TRUST]:
+                    continue
+                D = self._s_rf_mat[o, k, K.D_]
+                dx = xn - self._s_rf_c[o, k]
+                q = float(dx @ D @ dx)
+                if gaussian:
+                    w = np.exp(-0.5 * q)
+                    dwdq = -0.5 * w
+                else:
+                    d = max(1.0 - 0.25 * q, 0.0)
+                    w, dwdq = d * d, -0.5 * d
+                if w <= cutoff:
+                    continue
+                vec = self._s_rf_vec[o, k]
+                mat = self._s_rf_mat[o, k]
+                R = int(self._s_rf_int[o, k, K.NREG])
+                z = xn - vec[K.MEANX]
+                dz = np.eye(n)  # ∂z_r/∂x, rows: components of z_r
+                yk = self._s_rf_sc[o, k, K.BETA0]
+                dyk = np.zeros(n)
+                for r in range(R):
+                    u, p = mat[K.U_, r], mat[K.P_, r]
+                    s_r = u @ z
+                    ds = u @ dz
+                    yk += vec[K.BETA, r] * s_r
+                    dyk += vec[K.BETA, r] * ds
+                    z = z - s_r * p
+                    dz = dz - np.outer(p, ds)
+                dw = dwdq * 2.0 * (D @ dx)
+                sw += w
+                sy += w * yk
+                terms.append((w, yk, dw, dyk))
+            if sw > 0.0:
+                y = sy / sw
+                g = sum(dw * (yk - y) + w * dyk for w, yk, dw, dyk in terms) / sw
+                J[o] = g * self._s_norm_out[o] / self._s_norm_in
+        return J
+
     # ------------------------------------------------------------ learned values
 
     @property
