@@ -16,7 +16,7 @@ from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotF
 from interrobot.learners import _lwpr_kernels as K
 from interrobot.learners.lwpr import LWPR, load
 
-from .lwpr_reference import RefLWPR
+from .lwpr_reference import RefLWPR, dJ1_dw_full, dq_dM
 
 
 def _stream(n_in: int, n_out: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -51,6 +51,8 @@ REF_CASES = [
     dict(n_in=3, n_out=2, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
     dict(n_in=1, n_out=1, norm_in=0.5, norm_out=2.0),
 ]
+# Every configuration again with the leading-term metric gradient (the default is "full").
+REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("update_D", True)]
 
 
 @pytest.mark.parametrize(
@@ -103,6 +105,8 @@ def test_matches_reference(case):
                 ("sum_w", b.sum_w[:R]),
                 ("sum_e_cv2", b.sum_e_cv2[:R]),
                 ("lam", b.lam[:R]),
+                ("H", b.H[:R]),
+                ("R", b.Rt[:R]),
             ]:
                 np.testing.assert_allclose(a[key], value, rtol=1e-9, atol=1e-9, err_msg=key)
 
@@ -119,6 +123,137 @@ def test_reference_case_exercises_the_features():
     assert any(rf["nreg"] > 2 for rf in rfs)
     assert any(not np.allclose(rf["D"], 20.0 * np.eye(3)) for rf in rfs)
     assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rfs)  # full metric really off-diagonal
+    # The full gradient's traces are really in use, and the two forms really differ.
+    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False).fit(X, Y)
+    frfs = f.receptive_fields(0)
+    assert sum(np.any(rf["H"] != 0) and np.any(rf["R"] != 0) for rf in frfs) >= 2
+    lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="leading")
+    lead.fit(X, Y)
+    assert not np.allclose(f.predict(X[:50]), lead.predict(X[:50]), atol=1e-6)
+
+
+def _loo_cost(w, s, y):
+    """Leave-one-out cost J1 = Σ w e_cv² / Σ w of a weighted regression y ≈ β s through 0."""
+    SS = np.sum(w * s * s)
+    beta = np.sum(w * s * y) / SS
+    e_cv = (y - beta * s) / (1.0 - w * s * s / SS)
+    return np.sum(w * e_cv**2) / np.sum(w)
+
+
+def _loo_dJ_dw(w, s, y, i):
+    """∂J1/∂w_i by the full formula, with H and R summed exactly over the other samples."""
+    SS = np.sum(w * s * s)
+    beta = np.sum(w * s * y) / SS
+    h = w * s * s / SS
+    e = y - beta * s
+    e_cv = e / (1.0 - h)
+    others = np.arange(w.size) != i
+    H = np.sum((w * s * e_cv / (1.0 - h))[others])
+    R = np.sum((w**2 * s**2 * e_cv**2 / (1.0 - h))[others])
+    E, W = np.sum(w * e_cv**2), np.sum(w)
+    ok = np.ones(1, dtype=bool)
+    return dJ1_dw_full(e_cv[i], e[i], s[i : i + 1], np.array([SS]), [H], [R], E, W, ok)
+
+
+def test_full_metric_gradient_matches_finite_differences():
+    """On a small RF (2 inputs, full M, one projection along a fixed direction) the full
+    gradient Σ_i ∂J1/∂w_i ∂w_i/∂M equals the finite-difference gradient of the leave-one-out
+    cost J1(M); the leading term alone does not."""
+    rng = np.random.default_rng(4)
+    N = 12
+    X = rng.uniform(-0.5, 0.5, size=(N, 2))
+    s = X @ np.array([0.8, 0.6])
+    y = 1.5 * s + 0.3 * np.sin(7 * X[:, 0]) + 0.05 * rng.normal(size=N)
+    M = np.array([[2.0, 0.4], [0.0, 1.5]])
+
+    def weights(M):
+        return np.exp(-0.5 * np.sum((X @ M.T) ** 2, axis=1))
+
+    w = weights(M)
+    # ∂J1/∂w_i against central differences in w_i.
+    for i in range(N):
+        dw = np.zeros(N)
+        dw[i] = 1e-6
+        fd = (_loo_cost(w + dw, s, y) - _loo_cost(w - dw, s, y)) / 2e-6
+        np.testing.assert_allclose(_loo_dJ_dw(w, s, y, i), fd, rtol=1e-6, atol=1e-9)
+    # The chain rule through the Gaussian activation, over the free (upper) elements of M.
+    grad = sum(_loo_dJ_dw(w, s, y, i) * (-0.5 * w[i]) * dq_dM(M, X[i]) for i in range(N))
+    SS = np.sum(w * s * s)
+    e_cv = (y - np.sum(w * s * y) / SS * s) / (1.0 - w * s * s / SS)
+    E, W = np.sum(w * e_cv**2), np.sum(w)
+    lead = sum((e_cv[i] ** 2 - E / W) / W * (-0.5 * w[i]) * dq_dM(M, X[i]) for i in range(N))
+    for a, m in [(0, 0), (0, 1), (1, 1)]:
+        dM = np.zeros((2, 2))
+        dM[a, m] = 1e-6
+        fd = (_loo_cost(weights(M + dM), s, y) - _loo_cost(weights(M - dM), s, y)) / 2e-6
+        np.testing.assert_allclose(grad[a, m], fd, rtol=1e-6, atol=1e-9)
+        assert abs(lead[a, m] - fd) > 1e-3 * abs(fd)
+
+
+@pytest.mark.parametrize("grad", ["full", "leading"])
+def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
+    X, Y = _stream(2, 2, 400, seed=8)
+    kw = dict(dist_gradient=grad, diag_only=False)
+    model = LWPR(init_D=20.0, init_alpha=100.0, **kw).fit(X[:300], Y[:300])
+    ref = RefLWPR(2, 2, 20.0 * np.eye(2), np.full((2, 2), 100.0), **kw)
+    for x, y in zip(X[:300], Y[:300], strict=True):
+        ref.update(x, y)
+    before = [model.receptive_fields(o) for o in range(2)]
+    Q = X[300:360]
+    y0 = model.predict(Q)
+    assert model.discount(0.25) is model
+    np.testing.assert_array_equal(model.predict(Q), y0)  # predictions unchanged
+    scaled = ("SS", "SY", "sum_w", "n_data", "sum_e_cv2", "sum_e2", "H", "R")
+    for o in range(2):
+        for a, b in zip(model.receptive_fields(o), before[o], strict=True):
+            for key, value in b.items():
+                expected = 0.25 * value if key in scaled else value
+                np.testing.assert_array_equal(a[key], expected, err_msg=key)
+    # The next sample's weighted mean: old data weigh 0.25 of λ₀Σw against the new sample.
+    rf = model.receptive_fields(0)[0]
+    x_new = rf["c"] + 0.01
+    w = np.exp(-0.5 * (x_new - rf["c"]) @ rf["D"] @ (x_new - rf["c"]))
+    w_old = rf["lam"][0] * rf["sum_w"][0]
+    model.partial_fit(x_new, np.zeros(2))
+    np.testing.assert_allclose(
+        model.receptive_fields(0)[0]["mean_x"], (w_old * rf["mean_x"] + w * x_new) / (w_old + w)
+    )
+    # Against the reference, after the discount and 100 more samples.
+    ref.discount(0.25)
+    ref.update(x_new, np.zeros(2))
+    model.partial_fit(X[300:], Y[300:])
+    for x, y in zip(X[300:], Y[300:], strict=True):
+        ref.update(x, y)
+    np.testing.assert_allclose(model.predict(Q), [ref.predict(q)[0] for q in Q], atol=1e-9)
+    for o in range(2):
+        for a, b in zip(model.receptive_fields(o), ref.rfs[o], strict=True):
+            np.testing.assert_allclose(a["M"], b.M, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(a["sum_w"], b.sum_w[: b.nreg], rtol=1e-9, atol=1e-9)
+    for bad in (0.0, 1.5, float("nan"), "x"):
+        with pytest.raises(InvalidParameterError, match="factor must be"):
+            model.discount(bad)
+
+
+@pytest.mark.parametrize("kernel", ["gaussian", "bisquare"])
+def test_jacobian_matches_finite_differences(kernel):
+    X, Y = _stream(3, 2, 600, seed=12)
+    m = LWPR(init_D=10.0, init_alpha=50.0, norm_in=[1.0, 2.0, 0.5], norm_out=[1.0, 3.0])
+    m.set_params(kernel=kernel, diag_only=False).fit(X, Y)
+    assert (m.receptive_fields(0)[0]["nreg"] >= 2) and m.n_receptive_fields_.min() > 5
+    rng = np.random.default_rng(3)
+    for x in rng.uniform(-0.8, 0.8, size=(10, 3)):
+        J = m.jacobian(x)
+        assert J.shape == (2, 3) and np.abs(J).max() > 0.1
+        fd = np.empty((2, 3))
+        for j in range(3):
+            dx = np.zeros(3)
+            dx[j] = 1e-6
+            fd[:, j] = (m.predict(x + dx) - m.predict(x - dx)) / 2e-6
+        np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-6)
+    far = np.full(3, 50.0)
+    np.testing.assert_array_equal(m.jacobian(far), np.zeros((2, 3)))
+    with pytest.raises(InvalidInputError):
+        m.jacobian(X[:2])
 
 
 # ------------------------------------------------------------------ estimator contract
@@ -484,6 +619,7 @@ def test_not_fitted():
         (dict(norm_in=[1.0, -1.0]), r"norm_in must be a positive"),
         (dict(norm_out=[1.0, 1.0]), r"norm_out must be a positive finite scalar or \(1,\)"),
         (dict(kernel="triangle"), r"kernel must be one of \['bisquare', 'gaussian'\].*'triangle'"),
+        (dict(dist_gradient="half"), r"dist_gradient.*must be a str among.*'full'.*Got 'half'"),
         (dict(penalty=-1e-3), r"penalty must be in \[0, inf\); got -0.001"),
         (dict(init_lambda=1.5), r"init_lambda must be in \(0, 1\]; got 1.5"),
         (dict(final_lambda=0.0), r"final_lambda must be in \(0, 1\]"),
@@ -553,14 +689,17 @@ def test_two_link_inverse_dynamics_from_mujoco():
     m.fit(X[:18_000], tau[:18_000])
     err = m.predict(X[18_000:]) - tau[18_000:]
     nmse = np.mean(err**2, axis=0) / np.var(tau[18_000:], axis=0)
-    assert (nmse < 0.02).all(), nmse  # measured 0.0037 and 0.0079, with 97 RFs per joint
+    assert (nmse < 0.02).all(), nmse  # measured 0.0043 and 0.0094, with 97 RFs per joint
 
 
-def test_meta_learning_rates_adapt_and_stay_finite():
+@pytest.mark.parametrize("grad", ["full", "leading"])
+def test_meta_learning_rates_adapt_and_stay_finite(grad):
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, size=(500, 2))
     y = cross2d(X) + rng.normal(0, 0.1, size=500)
-    m = LWPR(init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True, diag_only=False)
+    m = LWPR(
+        init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True, diag_only=False, dist_gradient=grad
+    )
     for _ in range(20):
         order = rng.permutation(500)
         m.partial_fit(X[order], y[order])
@@ -568,7 +707,9 @@ def test_meta_learning_rates_adapt_and_stay_finite():
     alpha = np.array([np.triu(rf["alpha"]) for rf in rfs])
     free = np.array([np.triu(np.ones((2, 2), dtype=bool)) for _ in rfs])
     assert np.isfinite(alpha).all() and (alpha[free] > 0).all()
-    assert alpha[free].max() > 2 * 250.0 and alpha[free].min() < 250.0 / 2  # really adapted
+    # Really adapted, both ways (full: 243-2030 measured; leading: below 125 and above 500).
+    low = 250.0 if grad == "full" else 250.0 / 2
+    assert alpha[free].max() > 2 * 250.0 and alpha[free].min() < low
     assert all(np.isfinite(rf["M"]).all() for rf in rfs)
 
 
@@ -591,7 +732,8 @@ def test_module_docstring_example():
 
 
 def test_cross_2d_benchmark():
-    """The LWPR docs' benchmark: 500 noisy points x 20 epochs; mean nMSE over 5 seeds <= 0.06."""
+    """The LWPR docs' benchmark: 500 noisy points x 20 epochs; mean nMSE over 5 seeds <= 0.04
+    (the reference library: 0.038), no seed above 0.06, 35-60 RFs."""
     g = np.linspace(-1, 1, 41)
     grid = np.array(np.meshgrid(g, g)).reshape(2, -1).T
     truth = cross2d(grid)
@@ -606,5 +748,6 @@ def test_cross_2d_benchmark():
             m.partial_fit(X[order], y[order])
         nmse.append(np.mean((m.predict(grid) - truth) ** 2) / np.var(truth))
         n_rf.append(int(m.n_receptive_fields_[0]))
-    assert np.mean(nmse) <= 0.06, (nmse, n_rf)
-    assert all(30 <= k <= 60 for k in n_rf), n_rf
+    assert np.mean(nmse) <= 0.040, (nmse, n_rf)  # measured 0.0386
+    assert max(nmse) <= 0.060, (nmse, n_rf)
+    assert all(35 <= k <= 60 for k in n_rf), n_rf

@@ -32,13 +32,16 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.validation import StrOptions, validate_params
 
 __all__ = ["LWPR", "load"]
 
 FILE_FORMAT = "interrobot-lwpr"
-FILE_VERSION = 1
+# 2: rf_vec gained the H and R traces of the full metric gradient, fprm the dist_gradient slot.
+FILE_VERSION = 2
 _INITIAL_CAPACITY = 16
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
+_DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
 _STATE = (
     "gstat",
@@ -85,6 +88,10 @@ class LWPR(RegressorMixin, BaseEstimator):
             expected range of each input.
         norm_out: Output scale(s): the model sees y / norm_out; > 0, scalar or (n_outputs,).
         kernel: "gaussian" or "bisquare".
+        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "full" (the paper's,
+            with the H and R memory traces and the reference library's error statistics) or
+            "leading" (the sample's own term only; this package's default before 0.1.0's
+            release). See docs/lwpr.md.
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -94,6 +101,12 @@ class LWPR(RegressorMixin, BaseEstimator):
         n_data_: Number of training samples seen.
         mean_x_, var_x_: (n,) mean and variance of the raw training inputs.
     """
+
+    # Declarative constraints (interrobot.validation); the other parameters are checked by
+    # _validated, which also brings the array-valued ones to their final shape.
+    _parameter_constraints: dict[str, list[Any]] = {
+        "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
+    }
 
     def __init__(
         self,
@@ -115,6 +128,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         kernel: str = "gaussian",
+        dist_gradient: str = "full",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -133,6 +147,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self.norm_in = norm_in
         self.norm_out = norm_out
         self.kernel = kernel
+        self.dist_gradient = dist_gradient
 
     # ------------------------------------------------------------------ training
 
@@ -220,6 +235,31 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._grow()
             done = K.partial_fit_batch(X2, Y2, done, *self._k_fit)
 
+    def discount(self, factor: float) -> LWPR:
+        """Let the data seen so far count as ``factor`` of its weight against new data.
+
+        Multiplies every RF's forgetting sums (Σw, the sample counts, the PLS sums, the error
+        sums and the metric-gradient traces) by ``factor``, exactly what one forgetting step with
+        λ = factor does to them, without a sample; the model's predictions, centres and metrics
+        are unchanged. Used to set the prior strength of transferred data.
+
+        Args:
+            factor: Weight kept by the past data; in (0, 1].
+
+        Returns:
+            self.
+        """
+        self._check_fitted()
+        try:
+            f = float(factor)
+        except (TypeError, ValueError):
+            msg = f"factor must be a number in (0, 1]; got {factor!r}"
+            raise InvalidParameterError(msg) from None
+        if not 0.0 < f <= 1.0:
+            raise InvalidParameterError(f"factor must be in (0, 1]; got {factor!r}")
+        K.discount(f, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
+        return self
+
     # ---------------------------------------------------------------- prediction
 
     def predict(self, X: Any, return_conf: bool = False, cutoff: float = K.W_ACTIVE) -> Any:
@@ -263,6 +303,66 @@ class LWPR(RegressorMixin, BaseEstimator):
             raise InvalidInputError("X must be finite (no NaN or inf)")
         return (Yp[0], Cf[0]) if return_conf else Yp[0]
 
+    def jacobian(self, x: Any, cutoff: float = K.W_ACTIVE) -> np.ndarray:
+        """∂prediction/∂input at one input x (n,): an (n_outputs, n) array, in the units of y
+        per unit of x; the exact derivative of :meth:`predict` (same RFs, same cutoff).
+
+        With ŷ = Σ w_k ŷ_k / Σ w_k: ∂ŷ/∂x = Σ_k [∂w_k (ŷ_k − ŷ) + w_k ∂ŷ_k] / Σ_k w_k, where
+        ∂w_k = (dw/dq) 2 D_k (x − c_k) and ∂ŷ_k follows the PLS projections. Zero where no RF
+        contributes. Plain NumPy (for controllers and analysis, not the 100 Hz loop).
+        """
+        self._check_fitted()
+        X2, one = self._check_x(x)
+        if not one:
+            raise InvalidInputError(f"jacobian expects one sample x of shape (n,); got {X2.shape}")
+        if not np.isfinite(X2).all():
+            raise InvalidInputError("X must be finite (no NaN or inf)")
+        n = self.n_features_in_
+        xn = X2[0] / self._s_norm_in
+        gaussian = int(self._s_fprm[K.F_KERNEL]) == K.GAUSSIAN
+        J = np.zeros((self.n_outputs_, n))
+        for o in range(self.n_outputs_):
+            sw, sy = 0.0, 0.0
+            terms = []
+            for k in range(int(self._s_n_rf[o])):
+                if not self._s_rf_int[o, k, K.TRUST]:
+                    continue
+                D = self._s_rf_mat[o, k, K.D_]
+                dx = xn - self._s_rf_c[o, k]
+                q = float(dx @ D @ dx)
+                if gaussian:
+                    w = np.exp(-0.5 * q)
+                    dwdq = -0.5 * w
+                else:
+                    d = max(1.0 - 0.25 * q, 0.0)
+                    w, dwdq = d * d, -0.5 * d
+                if w <= cutoff:
+                    continue
+                vec = self._s_rf_vec[o, k]
+                mat = self._s_rf_mat[o, k]
+                R = int(self._s_rf_int[o, k, K.NREG])
+                z = xn - vec[K.MEANX]
+                dz = np.eye(n)  # ∂z_r/∂x, rows: components of z_r
+                yk = self._s_rf_sc[o, k, K.BETA0]
+                dyk = np.zeros(n)
+                for r in range(R):
+                    u, p = mat[K.U_, r], mat[K.P_, r]
+                    s_r = u @ z
+                    ds = u @ dz
+                    yk += vec[K.BETA, r] * s_r
+                    dyk += vec[K.BETA, r] * ds
+                    z = z - s_r * p
+                    dz = dz - np.outer(p, ds)
+                dw = dwdq * 2.0 * (D @ dx)
+                sw += w
+                sy += w * yk
+                terms.append((w, yk, dw, dyk))
+            if sw > 0.0:
+                y = sy / sw
+                g = sum(dw * (yk - y) + w * dyk for w, yk, dw, dyk in terms) / sw
+                J[o] = g * self._s_norm_out[o] / self._s_norm_in
+        return J
+
     # ------------------------------------------------------------ learned values
 
     @property
@@ -294,7 +394,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         """Copies of the RFs of one output, in normalised units, for inspection and tests.
 
         Keys: c, D, M, alpha, nreg, trustworthy, beta0, beta (nreg,), mean_x, var_x, U, P
-        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam (nreg,), sum_e2.
+        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam, H, R (nreg,), sum_e2.
         """
         self._check_fitted()
         if not 0 <= output < self.n_outputs_:
@@ -327,6 +427,8 @@ class LWPR(RegressorMixin, BaseEstimator):
                     n_data=vec[K.NDATA, :R].copy(),
                     sum_e_cv2=vec[K.SECV2, :R].copy(),
                     lam=vec[K.LAM, :R].copy(),
+                    H=vec[K.HTR, :R].copy(),
+                    R=vec[K.RTR, :R].copy(),
                 )
             )
         return out
@@ -437,6 +539,7 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     def _initialize(self, n: int, n_out: int, y_1d: bool) -> None:
         """Validate the hyper-parameters for n inputs and n_out outputs, allocate the state."""
+        validate_params(self)
         p = _validated(self.get_params(), n, n_out)
         fprm = np.zeros(K.NFPRM)
         fprm[K.F_W_GEN] = p["w_gen"]
@@ -452,6 +555,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         fprm[K.F_UPDATE_D] = float(p["update_D"])
         fprm[K.F_META] = float(p["meta"])
         fprm[K.F_KERNEL] = float(_KERNELS[p["kernel"]])
+        fprm[K.F_DIST_GRAD] = float(_DIST_GRADIENTS[self.dist_gradient])
         self._s_fprm = fprm
         self._s_init_D = p["init_D"]
         self._s_init_M = np.ascontiguousarray(np.linalg.cholesky(p["init_D"]).T)
