@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidParameterError
+from interrobot.exceptions import CorruptFileError, InvalidParameterError
 from interrobot.experiments.registry import EXPERIMENTS, get_experiments
 from interrobot.experiments.runner import run_grid, stages
 from interrobot.experiments.runs import RunSpec, Store, run
@@ -158,5 +158,5 @@ def test_store_keeps_the_first_and_the_last_trial_log(serial):
     assert last.metrics().ee_rms == rec["trials"][-1]["ee_rms"]
     assert not np.array_equal(first.q, last.q)
     os.remove(store.path("logs", spec.key + "_last.npz"))
-    with pytest.raises(InvalidParameterError, match="no last-trial log"):
+    with pytest.raises(CorruptFileError, match="no last-trial log"):
         store.last_log(spec)

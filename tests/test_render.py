@@ -252,7 +252,6 @@ def test_scene_elements_leave_a_trial_bit_for_bit_unchanged(name):
         ee_site=spec.ee_site,
         pid=spec.pid,
         name=name,
-        home=np.asarray(spec.home),
         posture_weight=spec.posture_weight,
     )
     full = load_robot(name)

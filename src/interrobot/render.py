@@ -14,9 +14,9 @@ Headless OpenGL: EGL is tried first, then OSMesa (``MUJOCO_GL=egl`` or ``osmesa`
 the context is made here, not by ``mujoco.Renderer``, so it does not matter whether ``mujoco``
 was imported before ``MUJOCO_GL`` was set. Without ``MUJOCO_GL`` each backend is first tried in
 a fresh Python process (about 1.5 s, once per process), because a failed attempt leaves PyOpenGL
-and MuJoCo's GL loader bound to the failed backend. If neither works, :class:`RenderBackendError` says
-what to install. MP4 files are encoded by the ``ffmpeg`` that ``imageio-ffmpeg`` ships, GIFs by
-Pillow (``pip install 'interrobot[render]'``).
+and MuJoCo's GL loader bound to the failed backend. If neither works,
+:class:`RenderBackendError` says what to install. MP4 files are encoded by the ``ffmpeg`` that
+``imageio-ffmpeg`` ships, GIFs by Pillow (``pip install 'interrobot[render]'``).
 """
 
 from __future__ import annotations

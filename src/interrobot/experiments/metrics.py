@@ -304,14 +304,17 @@ def training_time_saving(
     T = _per_star(trial_lengths, len(stars), "trial_lengths")
 
     def total(runs, b):
-        ks, t, exact = [], b, True
-        for e, s, tk in zip(runs, scratch, T, strict=True):
-            k = trials_to_converge_robust(e, convergence_threshold(s, factor), window)
-            tt, ok = training_time(k, len(e), tk)
-            ks.append(k)
-            t += tt
-            exact &= ok
-        return ks, t, exact
+        # A run that did not converge counts all its trials: a lower bound on its time.
+        ks = [
+            trials_to_converge_robust(e, convergence_threshold(s, factor), window)
+            for e, s in zip(runs, scratch, strict=True)
+        ]
+        n = [len(e) if k is None else k for e, k in zip(runs, ks, strict=True)]
+        # Table II's formula when the stars' trials are equally long (they are in every
+        # experiment), else the sum over stars.
+        same = bool(np.all(T == T[0]))
+        t = float(training_time(n, T[0], b) if same else b + np.dot(n, T))
+        return ks, t, all(k is not None for k in ks)
 
     ks, t, exact = total(stars, babbling_time)
     _, t_ref, _ = total(scratch, 0.0)
