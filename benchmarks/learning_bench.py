@@ -1,8 +1,10 @@
-"""Real-time factor of the online learning loop (LWPR) against the PID-only loop, in one run.
+"""Real-time factor of the online learning loop against the PID-only loop, in one run.
 
     python benchmarks/learning_bench.py [--robot youbot] [--star 2] [--trials 30]
+        [--learner lwpr|issgpr|lgp]
 
-Target (issue 4): the youbot learning from scratch over 30 trials at >= 50x real time
+Targets: LWPR (issue 4): the youbot learning from scratch over 30 trials at >= 50x real time;
+I-SSGPR and local GP regression (issue 12): >= 25x
 (simulated seconds per wall-clock second). The PID-only loop is timed in the same process, on the
 same trajectory, interleaved with the learning trials, and the ratio of the two is reported:
 the machine is noisy, ratios measured in one run are what to compare.
@@ -17,8 +19,10 @@ import numpy as np
 
 from interrobot.control import run_trial
 from interrobot.experiments.runs import make_learner
+from interrobot.learners.lgp import default_lgp
+from interrobot.learners.rff import default_issgpr
 from interrobot.learning import LearnerFeedForward
-from interrobot.robots import load_robot
+from interrobot.robots import get_spec, load_robot
 from interrobot.scenarios import star_trajectory
 
 
@@ -27,12 +31,17 @@ def main() -> None:
     parser.add_argument("--robot", default="youbot")
     parser.add_argument("--star", default="2")
     parser.add_argument("--trials", type=int, default=30)
-    parser.add_argument("--learner", default="lwpr", choices=["lwpr", "rff"])
+    parser.add_argument("--learner", default="lwpr", choices=["lwpr", "issgpr", "lgp"])
     args = parser.parse_args()
 
     robot = load_robot(args.robot)
     traj = star_trajectory(robot, args.robot, args.star)
-    learner = make_learner(args.robot, traj, args.learner)
+    factories = {"issgpr": default_issgpr, "lgp": default_lgp}
+    if args.learner in factories:
+        learner = factories[args.learner](get_spec(args.robot), traj)
+    else:
+        learner = make_learner(args.robot, traj, args.learner)
+    target = 50 if args.learner == "lwpr" else 25
     ff = LearnerFeedForward(learner)
     run_trial(robot, traj)  # warm-up of the PID loop; the learner's kernels load from cache
     learn_times, pid_times, errors = [], [], []
@@ -49,7 +58,7 @@ def main() -> None:
     learn_rt = sim / sum(learn_times)
     pid_rt = sim / sum(pid_times)
     print(f"{args.robot} star {args.star}, {args.learner}, {args.trials} trials from scratch")
-    print(f"  learning loop: {learn_rt:.0f}x real time (target >= 50x)")
+    print(f"  learning loop: {learn_rt:.0f}x real time (target >= {target}x)")
     print(f"  PID-only loop: {pid_rt:.0f}x real time (same run, interleaved)")
     print(f"  ratio learning / PID-only speed: {learn_rt / pid_rt:.2f}")
     first, last = np.mean(learn_times[:3]), np.mean(learn_times[-3:])
@@ -57,6 +66,8 @@ def main() -> None:
     rfs = getattr(learner, "n_receptive_fields_", None)
     if rfs is not None:
         print(f"  receptive fields per output at the end: {list(map(int, rfs))}")
+    if hasattr(learner, "n_models_"):
+        print(f"  local models at the end: {learner.n_models_}")
     print(
         f"  error trial 1 {errors[0] * 1e3:.2f} mm -> trial {args.trials} {errors[-1] * 1e3:.2f} mm"
     )

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from interrobot.learners.rff import RFFRegressor
+from interrobot.learners.rff import ISSGPR
 from interrobot.learning import LearnerFeedForward, babble, babbling_lines, learn_online, pretrain
 from interrobot.trajectories import joint_trajectory, star_path
 
 
 def _learner():
     # inputs (q, q̇, q̈) of the two-link arm, scaled to about unit range
-    return RFFRegressor(n_features=200, length_scale=2.0, ridge=1e-4, norm_in=[1, 1, 2, 2, 20, 20])
+    # min_length_scale: these scales are not the task ranges; ℓ >= 2 of them generalises
+    return ISSGPR(
+        n_features=100, length_scale=2.0, noise_var=1e-4, min_length_scale=2.0,
+        norm_in=[1, 1, 2, 2, 20, 20],
+    )
 
 
 def test_error_falls_over_trials_and_experience_is_kept(two_link, two_link_star):

@@ -1,34 +1,114 @@
-"""The random-feature RLS learner against batch ridge regression on the same features."""
+"""I-SSGPR (random Fourier features, rank-one Cholesky updates) against plain batch solves."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidInputError, InvalidParameterError
-from interrobot.learners.rff import RFFRegressor
+from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.learners import _gp
+from interrobot.learners.rff import ISSGPR, RFFRegressor
 
 
-def test_incremental_equals_batch_ridge_and_sample_by_sample():
-    rng = np.random.default_rng(1)
-    X = rng.uniform(-1, 1, size=(120, 3))
+def _data(n=300, seed=1):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, size=(n, 3))
     y = np.column_stack([np.sin(2 * X[:, 0]) + X[:, 1] ** 2, np.cos(X[:, 2])])
-    batch = RFFRegressor(n_features=50, ridge=1e-2).fit(X, y)
-    seq = RFFRegressor(n_features=50, ridge=1e-2)
-    for i in range(0, 120, 7):
-        seq.partial_fit(X[i : i + 7], y[i : i + 7])
-    Phi = batch._features(X)
-    w = np.linalg.solve(Phi.T @ Phi + 1e-2 * np.eye(50), Phi.T @ y)  # plain ridge regression
-    np.testing.assert_allclose(batch.coef_, w, rtol=1e-7, atol=1e-9)
-    np.testing.assert_allclose(seq.coef_, w, rtol=1e-7, atol=1e-9)
-    assert np.mean((batch.predict(X) - y) ** 2) < 0.01
+    return X, y + 0.02 * rng.normal(size=y.shape)
+
+
+def _reference(model, X, y, lam=1.0):
+    """Plain batch solution on the model's own features, with weights λ^(n-1-i)."""
+    Phi = model._phi(X / model.norm_in_)
+    Yn = (y - model.y_mean_) / model.y_scale_
+    n, m = Phi.shape
+    wts = lam ** np.arange(n - 1, -1, -1.0)
+    A = (Phi * wts[:, None]).T @ Phi + model.noise_var_ * lam**n * np.eye(m)
+    return A, np.linalg.solve(A, (Phi * wts[:, None]).T @ Yn)
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.995])
+def test_rank_one_updates_equal_the_batch_solve(lam):
+    X, y = _data()
+    model = ISSGPR(n_features=40, forgetting=lam).fit(X[:150], y[:150])  # optimised on 150
+    assert model.optimized_
+    for i in range(150, 300):
+        model.update_one(X[i], y[i])
+    A, w = _reference(model, X, y, lam)
+    np.testing.assert_allclose(model.R_.T @ model.R_, A, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(model.w_, w, rtol=1e-7, atol=1e-9)
+    # partial_fit with a batch is the same sequence of updates
+    other = ISSGPR(n_features=40, forgetting=lam).fit(X[:150], y[:150])
+    other.partial_fit(X[150:], y[150:])
+    np.testing.assert_allclose(other.w_, model.w_, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(model.predict_one(X[0]), model.predict(X[:1])[0], rtol=1e-12)
+
+
+def test_cholesky_update_and_its_solve_vector():
+    rng = np.random.default_rng(0)
+    M = rng.normal(size=(30, 30))
+    A = M @ M.T + 30 * np.eye(30)
+    R = np.ascontiguousarray(np.linalg.cholesky(A).T)
+    x = rng.normal(size=30)
+    g = np.zeros(30)
+    _gp.chol_update(R, x.copy(), 30, g)
+    np.testing.assert_allclose(R.T @ R, A + np.outer(x, x), rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(np.triu(R), R)
+    np.testing.assert_allclose(g, np.linalg.solve(R.T, x), rtol=1e-10)
+    b = rng.normal(size=30)
+    v = b.copy()
+    _gp.solve_r(R, v, 30)
+    np.testing.assert_allclose(R @ v, b, rtol=1e-10)
+
+
+def test_predictive_variance_is_the_bayesian_one():
+    X, y = _data()
+    model = ISSGPR(n_features=40).fit(X, y)
+    Xt = np.random.default_rng(5).uniform(-1, 1, size=(7, 3))
+    A, _ = _reference(model, X, y)
+    Phi = model._phi(Xt / model.norm_in_)
+    var = model.noise_var_ * (1 + np.sum(Phi * np.linalg.solve(A, Phi.T).T, axis=1))
+    _, std = model.predict(Xt, return_std=True)
+    np.testing.assert_allclose(std, np.sqrt(var)[:, None] * model.y_scale_, rtol=1e-9)
+
+
+def test_from_scratch_keeps_the_given_hyperparameters():
+    X, y = _data()
+    model = ISSGPR(n_features=20, length_scale=[1, 2, 3], noise_var=0.1, norm_out=[2.0, 4.0])
+    model.partial_fit(X[:1], y[:1])
+    assert not model.optimized_
+    np.testing.assert_array_equal(model.length_scale_, [1, 2, 3])
+    np.testing.assert_array_equal(model.y_scale_, [2, 4])
+    assert model.noise_var_ == 0.1 and RFFRegressor is ISSGPR
+
+
+def test_save_load_round_trip(tmp_path):
+    X, y = _data()
+    model = ISSGPR(n_features=30, norm_in=[1, 2, 3]).fit(X[:200], y[:200, 0])
+    path = tmp_path / "m.npz"
+    model.save(path)
+    back = ISSGPR.load(path)
+    np.testing.assert_array_equal(back.predict(X), model.predict(X))
+    np.testing.assert_array_equal(back.predict(X, return_std=True)[1], model.predict(X, True)[1])
+    back.partial_fit(X[200:], y[200:, 0])
+    model.partial_fit(X[200:], y[200:, 0])
+    np.testing.assert_array_equal(back.w_, model.w_)
+    np.savez(tmp_path / "bad.npz", x=np.zeros(2))
+    with pytest.raises(InvalidInputError, match="not an interrobot-issgpr file"):
+        ISSGPR.load(tmp_path / "bad.npz")
 
 
 def test_bad_input_and_parameters():
-    with pytest.raises(InvalidParameterError, match="length_scale must be > 0, got -1"):
-        RFFRegressor(length_scale=-1).fit(np.zeros((2, 2)), np.zeros(2))
-    model = RFFRegressor().fit(np.zeros((3, 2)), np.zeros((3, 1)))
-    with pytest.raises(InvalidInputError, match="X has 3 features .* fitted with 2"):
+    with pytest.raises(InvalidParameterError, match="n_features"):
+        ISSGPR(n_features=0).fit(np.zeros((2, 2)), np.zeros(2))
+    with pytest.raises(InvalidParameterError, match="length_scale must be finite and > 0"):
+        ISSGPR(length_scale=[1.0, -1.0]).fit(np.zeros((2, 2)), np.zeros(2))
+    with pytest.raises(NotFittedError):
+        ISSGPR().predict_one(np.zeros(2))
+    model = ISSGPR(n_features=10).fit(np.zeros((3, 2)), np.zeros((3, 1)))
+    with pytest.raises(InvalidInputError, match="X has 3 features"):
         model.predict(np.zeros((1, 3)))
+    with pytest.raises(InvalidInputError, match="finite"):
+        model.update_one(np.array([np.nan, 0.0]), np.zeros(1))
     with pytest.raises(InvalidInputError, match="NaN"):
         model.partial_fit(np.full((1, 2), np.nan), np.zeros((1, 1)))

@@ -1,114 +1,526 @@
-"""Random Fourier features with recursive least squares (incremental sparse-spectrum regression).
+"""I-SSGPR: incremental sparse spectrum Gaussian process regression (random Fourier features).
 
-A global learner to set beside LWPR's local models, after Gijsberts & Metta (2013), "Real-time
-model learning using incremental sparse spectrum Gaussian process regression" (the paper's
-reference [5]): features φ(x) = √(2/D) cos(W x/ℓ + b) with W ~ N(0, I), b ~ U(0, 2π), and an exact
-recursive ridge regression on them. A batch of samples is folded in at once with the Woodbury
-identity, which equals the sample-by-sample update.
+After Gijsberts & Metta (2013), "Real-time model learning using incremental sparse spectrum
+Gaussian process regression", Neural Networks 41 (the ICRA 2018 paper's reference [5]). The GP
+with the ARD squared-exponential kernel
+
+    k(x, x') = σf² exp(−½ Σᵢ (zᵢ − z'ᵢ)² / ℓᵢ²),   z = x / norm_in,
+
+is approximated by D random frequencies ωⱼ ~ N(0, diag(ℓ)⁻²) (fixed by ``random_state``) and the
+2D features φ(x) = √(σf²/D) [cos(Ωz), sin(Ωz)], so that k(x, x') ≈ φ(x)ᵀφ(x'). Bayesian linear
+regression on φ with noise σn² gives
+
+    A = ΦᵀΦ + σn² I = RᵀR,  w = A⁻¹Φᵀy,  mean φᵀw,  variance σn² (1 + φᵀA⁻¹φ).
+
+Online, each sample is an exact rank-one update of the Cholesky factor R and of w, O(D²) per
+sample (:func:`interrobot.learners._gp.chol_update`). The hyper-parameters ℓ (per input), σf² and
+σn² are chosen on the first batch given to ``partial_fit`` (the data available before online
+learning: babbling or transferred samples) by maximising the marginal likelihood of this sparse
+spectrum model, with its fixed frequencies, on a random subset of the batch
+(:func:`interrobot.learners._gp.ml_ssgp_hyperparameters`; an exact GP's optimum has a tiny noise
+that overfits with finitely many features), then frozen, as in the paper. The length scales are
+bounded below by ``min_length_scale``: fitted on babbling, the likelihood prefers length scales
+far shorter than generalise to the task (docs/learners.md). The outputs share ℓ, σf², σn², the
+features and R; each output has its own weights, mean and scale (the first batch's mean and
+standard deviation). A first call with fewer than ``n_opt_min`` samples (learning from scratch)
+keeps the given hyper-parameters, and outputs are then scaled by ``norm_out``. ``forgetting`` < 1
+discounts old samples exponentially (A ← λA + φφᵀ), the prior included, as exponentially
+weighted recursive least squares does. The file format of
+:meth:`ISSGPR.save` is in ``docs/learners.md``.
+
+Example:
+    >>> import numpy as np
+    >>> from interrobot.learners.rff import ISSGPR
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.uniform(-1, 1, size=(300, 1))
+    >>> model = ISSGPR(n_features=50).fit(X, np.sin(3 * X[:, 0]))
+    >>> bool(abs(model.predict(np.array([[0.5]]))[0] - np.sin(1.5)) < 0.05)
+    True
 """
 
 from __future__ import annotations
 
+import json
+import math
+import os
+from typing import Any
+
 import numpy as np
+from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin
-from sklearn.utils.validation import check_is_fitted
 
-from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.learners import _gp
+from interrobot.validation import Integral, Interval, Real, validate_params
+
+__all__ = ["ISSGPR", "RFFRegressor", "default_issgpr", "default_rff"]
+
+FILE_FORMAT = "interrobot-issgpr"
+FILE_VERSION = 1
+_ARRAYS = (
+    "omega_",
+    "R_",
+    "w_",
+    "y_mean_",
+    "y_scale_",
+    "norm_in_",
+    "length_scale_",
+)
 
 
-class RFFRegressor(RegressorMixin, BaseEstimator):
-    """Random-feature ridge regression, trained online.
+@njit(cache=True, nogil=True)
+def _features(x, inv_norm, omega, scale, phi):  # pragma: no cover - compiled
+    D = omega.shape[0]
+    n = x.shape[0]
+    for j in range(D):
+        u = 0.0
+        for i in range(n):
+            u += omega[j, i] * (x[i] * inv_norm[i])
+        phi[j] = scale * math.cos(u)
+        phi[D + j] = scale * math.sin(u)
+
+
+@njit(cache=True, nogil=True)
+def _predict(x, inv_norm, omega, scale, w, y_mean, y_scale, phi, out):  # pragma: no cover
+    if not _gp.all_finite(x):
+        return 1
+    _features(x, inv_norm, omega, scale, phi)
+    m, n_out = w.shape
+    for o in range(n_out):
+        s = 0.0
+        for i in range(m):
+            s += phi[i] * w[i, o]
+        out[o] = y_mean[o] + y_scale[o] * s
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def _update(
+    x, y, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, phi, v, g, e
+):  # pragma: no cover - compiled
+    """One sample: R ← chol(λRᵀR + φφᵀ), w ← w + A⁻¹φ (y − φᵀw), with A the updated matrix
+    (exact for any λ: λb + φy = (A − φφᵀ)w + φy). Returns 1 on non-finite data."""
+    if not (_gp.all_finite(x) and _gp.all_finite(y)):
+        return 1
+    _features(x, inv_norm, omega, scale, phi)
+    m, n_out = w.shape
+    for o in range(n_out):
+        s = 0.0
+        for i in range(m):
+            s += phi[i] * w[i, o]
+        e[o] = (y[o] - y_mean[o]) / y_scale[o] - s
+    if sqrt_lam != 1.0:
+        for i in range(m):
+            for j in range(i, m):
+                R[i, j] *= sqrt_lam
+    v[:] = phi
+    _gp.chol_update(R, v, m, g)  # g = R⁻ᵀφ of the updated R
+    _gp.solve_r(R, g, m)  # g = A⁻¹φ
+    for i in range(m):
+        for o in range(n_out):
+            w[i, o] += g[i] * e[o]
+    return 0
+
+
+class ISSGPR(RegressorMixin, BaseEstimator):
+    """Incremental sparse spectrum GP regression (Gijsberts & Metta 2013), trained online.
+
+    Hyper-parameters are only stored here; they are validated and frozen at the first
+    ``partial_fit`` (or ``fit``).
 
     Args:
-        n_features: Number of random features D.
-        length_scale: Kernel length scale ℓ, in units of the (normalised) inputs.
-        ridge: Ridge regularisation λ (the prior precision of the weights).
-        norm_in: Input scaling: x is divided by it before the features (scalar or per input).
-        random_state: Seed of the random features.
+        n_features: Number of random frequencies D (2D features, O(D²) per update).
+        length_scale: ARD length scale(s) ℓ in units of x / norm_in: scalar or (n_features_in,).
+            The start of the likelihood search, and the value used from scratch.
+        signal_var: Signal variance σf² in units of the scaled outputs (start / from scratch).
+        noise_var: Noise variance σn² in units of the scaled outputs (start / from scratch).
+        optimize: Maximise the marginal likelihood on the first batch if it has at least
+            ``n_opt_min`` samples.
+        min_length_scale: Lower bound of the optimised length scales, in units of x / norm_in
+            (with the default norm_in of the factories: a fraction of the task's range).
+        n_opt_min: Smallest first batch the hyper-parameters are optimised on.
+        n_opt_max: Size of the random subset of the first batch the likelihood is computed on
+            (an exact GP: O(n_opt_max³) per iteration).
+        forgetting: Forgetting factor λ in (0, 1]; 1 = none (the published algorithm).
+        norm_in: Input scale(s): the kernel sees x / norm_in; scalar or (n_features_in,).
+        norm_out: Output scale(s) when the hyper-parameters are not optimised (from scratch);
+            scalar or (n_outputs,). An optimised model scales by the first batch's std instead.
+        random_state: Seed of the frequencies and of the likelihood's subset.
+
+    Attributes:
+        n_features_in_: Number of inputs.
+        n_outputs_: Number of outputs.
+        length_scale_: (n_features_in_,) ℓ in use; signal_var_, noise_var_: σf², σn² in use.
+        optimized_: Whether they came from the marginal likelihood.
+        omega_: (D, n_features_in_) frequencies (of z = x / norm_in).
+        R_: (2D, 2D) upper Cholesky factor of A; w_: (2D, n_outputs_) weights.
+        y_mean_, y_scale_: (n_outputs_,) output offset and scale.
+        n_samples_seen_: Number of samples learned.
     """
+
+    _parameter_constraints: dict = {
+        "n_features": [Interval(Integral, 1, None, closed="left")],
+        "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "signal_var": [Interval(Real, 0, None, closed="neither")],
+        "noise_var": [Interval(Real, 0, None, closed="neither")],
+        "optimize": ["boolean"],
+        "min_length_scale": [Interval(Real, 0, None, closed="left")],
+        "n_opt_min": [Interval(Integral, 2, None, closed="left")],
+        "n_opt_max": [Interval(Integral, 2, None, closed="left")],
+        "forgetting": [Interval(Real, 0, 1, closed="right")],
+        "norm_in": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "random_state": [Interval(Integral, 0, None, closed="left"), None],
+    }
 
     def __init__(
         self,
-        n_features: int = 300,
-        length_scale: float = 1.0,
-        ridge: float = 1e-3,
-        norm_in=1.0,
+        n_features: int = 100,
+        length_scale: Any = 1.0,
+        signal_var: float = 1.0,
+        noise_var: float = 1e-2,
+        optimize: bool = True,
+        min_length_scale: float = 1.0,
+        n_opt_min: int = 100,
+        n_opt_max: int = 500,
+        forgetting: float = 1.0,
+        norm_in: Any = 1.0,
+        norm_out: Any = 1.0,
         random_state: int | None = 0,
     ) -> None:
         self.n_features = n_features
         self.length_scale = length_scale
-        self.ridge = ridge
+        self.signal_var = signal_var
+        self.noise_var = noise_var
+        self.optimize = optimize
+        self.min_length_scale = min_length_scale
+        self.n_opt_min = n_opt_min
+        self.n_opt_max = n_opt_max
+        self.forgetting = forgetting
         self.norm_in = norm_in
+        self.norm_out = norm_out
         self.random_state = random_state
 
-    def _validate_params(self) -> None:
-        if int(self.n_features) < 1:
-            raise InvalidParameterError(f"n_features must be >= 1, got {self.n_features}")
-        if not self.length_scale > 0:
-            raise InvalidParameterError(f"length_scale must be > 0, got {self.length_scale}")
-        if not self.ridge > 0:
-            raise InvalidParameterError(f"ridge must be > 0, got {self.ridge}")
+    # ------------------------------------------------------------------ training
 
-    def _init(self, n_in: int, n_out: int) -> None:
-        self._validate_params()
-        norm = np.broadcast_to(np.asarray(self.norm_in, dtype=float), (n_in,))
-        if np.any(norm <= 0):
-            raise InvalidParameterError(f"norm_in must be > 0, got {self.norm_in}")
-        rng = np.random.default_rng(self.random_state)
-        D = int(self.n_features)
-        self.W_ = rng.normal(size=(n_in, D)) / (self.length_scale * norm[:, None])
-        self.b_ = rng.uniform(0, 2 * np.pi, size=D)
-        self.P_ = np.eye(D) / self.ridge  # inverse of the regularised Gram matrix
-        self.coef_ = np.zeros((D, n_out))
-        self.n_features_in_ = n_in
-        self.n_outputs_ = n_out
-        self.n_samples_seen_ = 0
-
-    def _features(self, X: np.ndarray) -> np.ndarray:
-        return np.sqrt(2.0 / self.W_.shape[1]) * np.cos(X @ self.W_ + self.b_)
-
-    def _check_X(self, X) -> np.ndarray:
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        if hasattr(self, "n_features_in_") and X.shape[1] != self.n_features_in_:
-            raise InvalidInputError(
-                f"X has {X.shape[1]} features but the model was fitted with {self.n_features_in_}"
-            )
-        if not np.all(np.isfinite(X)):
-            raise InvalidInputError("X contains NaN or inf")
-        return X
-
-    def partial_fit(self, X, y):
-        X = self._check_X(X)
-        y = np.asarray(y, dtype=float)
-        if y.ndim not in (1, 2) or len(y) != len(X):
-            raise InvalidInputError(
-                f"y must have shape ({len(X)},) or ({len(X)}, n_outputs), got {y.shape}"
-            )
-        y2 = y.reshape(len(X), -1)
-        if not np.all(np.isfinite(y2)):
-            raise InvalidInputError("y contains NaN or inf")
-        if not hasattr(self, "coef_"):
-            self._init(X.shape[1], y2.shape[1])
-            self.single_output_ = y.ndim == 1  # 1-D targets give 1-D predictions
-        # Blocks of at most D samples keep the Woodbury system (block × block) small.
-        block = self.W_.shape[1]
-        for start in range(0, len(X), block):
-            Phi = self._features(X[start : start + block])  # (m, D)
-            PPhi = self.P_ @ Phi.T  # (D, m)
-            S = np.eye(len(Phi)) + Phi @ PPhi
-            K = np.linalg.solve(S, PPhi.T).T  # (D, m) gain
-            self.coef_ += K @ (y2[start : start + block] - Phi @ self.coef_)
-            self.P_ -= K @ PPhi.T
-        self.n_samples_seen_ += len(X)
-        return self
-
-    def fit(self, X, y):
-        for attr in ("coef_", "P_", "W_", "b_", "n_features_in_", "single_output_"):
-            self.__dict__.pop(attr, None)
+    def fit(self, X: Any, y: Any) -> ISSGPR:
+        """Forget everything, then ``partial_fit(X, y)``."""
+        self.reset()
         return self.partial_fit(X, y)
 
-    def predict(self, X):
-        check_is_fitted(self, "coef_")
-        X = self._check_X(X)
-        out = self._features(X) @ self.coef_
-        return out[:, 0] if self.single_output_ else out
+    def reset(self) -> ISSGPR:
+        """Drop all learned state (the next ``partial_fit`` re-reads the hyper-parameters)."""
+        for name in list(vars(self)):
+            if (name.endswith("_") and not name.startswith("__")) or name.startswith("_k_"):
+                delattr(self, name)
+        return self
+
+    def partial_fit(self, X: Any, y: Any) -> ISSGPR:
+        """Learn a batch of samples, in order: X (n, n_features_in), y (n,) or (n, n_outputs).
+
+        The first call initialises the model (and optimises the hyper-parameters on a batch of at
+        least ``n_opt_min`` samples); later calls are exact sequential rank-one updates.
+        """
+        first = not hasattr(self, "w_")
+        if first:
+            validate_params(self)
+        X2, y = _gp.validate_xy(self, X, y, reset=first)
+        Y2 = y.reshape(len(X2), -1)
+        if first:
+            self._initialize(X2, Y2, y.ndim == 1)
+            return self
+        if Y2.shape[1] != self.n_outputs_:
+            raise InvalidInputError(
+                f"y has {Y2.shape[1]} outputs but the model was fitted with {self.n_outputs_}"
+            )
+        for i in range(len(X2)):
+            self._update_checked(X2[i], Y2[i])
+        return self
+
+    def update_one(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Fast path of ``partial_fit`` for one sample: x (n_features_in,), y (n_outputs,)."""
+        k = getattr(self, "_k_args", None)
+        if k is None:
+            self.partial_fit(np.reshape(x, (1, -1)), np.reshape(y, (1, -1)))
+            return
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        if x.shape != (self.n_features_in_,) or y.shape != (self.n_outputs_,):
+            raise InvalidInputError(
+                f"update_one expects x of shape ({self.n_features_in_},) and y of shape "
+                f"({self.n_outputs_},); got {x.shape} and {y.shape}"
+            )
+        self._update_checked(x, y)
+
+    def _update_checked(self, x: np.ndarray, y: np.ndarray) -> None:
+        if _update(x, y, *self._k_args, self._k_v, self._k_g, self._k_e):
+            raise InvalidInputError("X and y must be finite (no NaN or inf)")
+        self.n_samples_seen_ += 1
+
+    def _initialize(self, X: np.ndarray, Y: np.ndarray, y_1d: bool) -> None:
+        n, n_in = X.shape
+        n_out = Y.shape[1]
+        norm_in = _gp.positive_vector(self.norm_in, n_in, "norm_in")
+        ell = _gp.positive_vector(self.length_scale, n_in, "length_scale")
+        sf2, sn2 = float(self.signal_var), float(self.noise_var)
+        Z = X / norm_in
+        self.optimized_ = bool(self.optimize) and n >= self.n_opt_min
+        D = int(self.n_features)
+        W = np.random.default_rng(self.random_state).standard_normal((D, n_in))
+        if self.optimized_:
+            self.y_mean_ = Y.mean(axis=0)
+            std = Y.std(axis=0)
+            self.y_scale_ = np.where(std > 0, std, 1.0)
+            Yn = (Y - self.y_mean_) / self.y_scale_
+            ell, sf2, sn2 = _gp.ml_ssgp_hyperparameters(
+                Z, Yn, W, ell, sf2, sn2, int(self.n_opt_max), self.random_state,
+                float(self.min_length_scale),
+            )
+        else:
+            self.y_mean_ = np.zeros(n_out)
+            self.y_scale_ = _gp.positive_vector(self.norm_out, n_out, "norm_out")
+            Yn = Y / self.y_scale_
+        self.norm_in_ = norm_in
+        self.length_scale_ = ell
+        self.signal_var_, self.noise_var_ = sf2, sn2
+        self.omega_ = W / ell
+        # The batch solution with exponential weights λ^(n-1-i); equals n sequential updates.
+        lam = float(self.forgetting)
+        wts = lam ** np.arange(n - 1, -1, -1.0)
+        A = (sn2 * lam**n) * np.eye(2 * D)
+        b = np.zeros((2 * D, n_out))
+        for s in range(0, n, 4096):
+            Phi = self._phi(Z[s : s + 4096])
+            Pw = Phi * wts[s : s + 4096, None]
+            A += Pw.T @ Phi
+            b += Pw.T @ Yn[s : s + 4096]
+        self.R_ = np.ascontiguousarray(_cholesky_upper(A))
+        self.w_ = np.ascontiguousarray(_cho_solve(self.R_, b))
+        self.n_features_in_, self.n_outputs_ = n_in, n_out
+        self.single_output_ = bool(y_1d)
+        self.n_samples_seen_ = n
+        self._bind()
+
+    def _phi(self, Z: np.ndarray) -> np.ndarray:
+        U = Z @ self.omega_.T
+        return math.sqrt(self.signal_var_ / self.omega_.shape[0]) * np.hstack(
+            [np.cos(U), np.sin(U)]
+        )
+
+    def _bind(self) -> None:
+        """Cache the kernels' arguments and scratch vectors (building them per call costs more
+        than the kernel for one sample); rebuilt on load and unpickling."""
+        m = self.R_.shape[0]
+        scale = math.sqrt(self.signal_var_ / self.omega_.shape[0])
+        self._k_inv_norm = 1.0 / self.norm_in_
+        self._k_phi = np.zeros(m)
+        self._k_v = np.zeros(m)
+        self._k_g = np.zeros(m)
+        self._k_e = np.zeros(self.n_outputs_)
+        self._k_args = (
+            self._k_inv_norm,
+            self.omega_,
+            scale,
+            self.y_mean_,
+            self.y_scale_,
+            math.sqrt(float(self.forgetting)),
+            self.R_,
+            self.w_,
+            self._k_phi,
+        )
+        self._k_pred = (
+            self._k_inv_norm,
+            self.omega_,
+            scale,
+            self.w_,
+            self.y_mean_,
+            self.y_scale_,
+            self._k_phi,
+        )
+
+    # ---------------------------------------------------------------- prediction
+
+    def predict(self, X: Any, return_std: bool = False) -> Any:
+        """Predictive mean for X (n, n_features_in), and with ``return_std`` the predictive
+        standard deviation of a new measurement (noise included), in the units of y.
+
+        Returns (n,) arrays for a model fitted with a 1-D y, else (n, n_outputs).
+        """
+        self._check_fitted()
+        X2 = _gp.validate_x(self, X)
+        Phi = self._phi(X2 / self.norm_in_)
+        mean = self.y_mean_ + self.y_scale_ * (Phi @ self.w_)
+        if return_std:
+            from scipy.linalg import solve_triangular
+
+            V = solve_triangular(self.R_, Phi.T, trans="T", lower=False, check_finite=False)
+            var = self.noise_var_ * (1.0 + np.sum(V * V, axis=0))
+            std = np.sqrt(var)[:, None] * self.y_scale_
+        if self.single_output_:
+            mean = mean[:, 0]
+            std = std[:, 0] if return_std else None
+        return (mean, std) if return_std else mean
+
+    def predict_one(self, x: np.ndarray) -> np.ndarray:
+        """Fast path of ``predict`` for one sample x (n_features_in,) → (n_outputs,)."""
+        k = getattr(self, "_k_pred", None)
+        if k is None:
+            self._check_fitted()
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.n_features_in_,):
+            raise InvalidInputError(
+                f"predict_one expects x of shape ({self.n_features_in_},); got {x.shape}"
+            )
+        out = np.empty(self.n_outputs_)
+        if _predict(x, *k, out):
+            raise InvalidInputError("X must be finite (no NaN or inf)")
+        return out
+
+    # ------------------------------------------------------------ save and load
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the fitted model to an ``.npz`` file (format in docs/learners.md), atomically."""
+        from interrobot.storage import save_npz_atomic
+
+        self._check_fitted()
+        meta = dict(
+            format=FILE_FORMAT,
+            version=FILE_VERSION,
+            params=_gp.jsonable(self.get_params()),
+            n_features_in=self.n_features_in_,
+            n_outputs=self.n_outputs_,
+            single_output=self.single_output_,
+            optimized=self.optimized_,
+            signal_var=self.signal_var_,
+            noise_var=self.noise_var_,
+            n_samples_seen=self.n_samples_seen_,
+        )
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        save_npz_atomic(path, meta_json=np.array(json.dumps(meta)), **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> ISSGPR:
+        """Read a model written by :meth:`save`; it predicts exactly as the saved one.
+
+        Raises:
+            InvalidInputError: not such a file, another version, or inconsistent contents.
+        """
+        where = os.fspath(path)
+        try:
+            with np.load(where, allow_pickle=False) as f:
+                meta = json.loads(str(f["meta_json"]))
+                arrays = {name: np.ascontiguousarray(f[name], dtype=np.float64) for name in _ARRAYS}
+        except (KeyError, ValueError, OSError) as exc:
+            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file: {exc}") from None
+        if meta.get("format") != FILE_FORMAT or meta.get("version") != FILE_VERSION:
+            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file of version 1")
+        model = cls(**meta["params"])
+        n_in, n_out = int(meta["n_features_in"]), int(meta["n_outputs"])
+        D = int(model.n_features)
+        shapes = dict(
+            omega_=(D, n_in),
+            R_=(2 * D, 2 * D),
+            w_=(2 * D, n_out),
+            y_mean_=(n_out,),
+            y_scale_=(n_out,),
+            norm_in_=(n_in,),
+            length_scale_=(n_in,),
+        )
+        for name, shape in shapes.items():
+            a = arrays[name]
+            if a.shape != shape or not np.all(np.isfinite(a)):
+                raise InvalidInputError(
+                    f"{where!r}: {name} has shape {a.shape}, expected {shape} and finite values"
+                )
+            setattr(model, name, a)
+        if np.any(np.diag(model.R_) <= 0) or np.any(model.y_scale_ <= 0):
+            raise InvalidInputError(f"{where!r}: R_ or y_scale_ is not positive")
+        model.n_features_in_, model.n_outputs_ = n_in, n_out
+        model.single_output_ = bool(meta["single_output"])
+        model.optimized_ = bool(meta["optimized"])
+        model.signal_var_ = float(meta["signal_var"])
+        model.noise_var_ = float(meta["noise_var"])
+        model.n_samples_seen_ = int(meta["n_samples_seen"])
+        model._bind()
+        return model
+
+    # ------------------------------------------------------------------ internals
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "w_"):
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: call fit or partial_fit first"
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(super().__getstate__())
+        for name in [k for k in state if k.startswith("_k_")]:
+            state.pop(name)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        if hasattr(self, "w_"):
+            self._bind()
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags
+
+
+#: The former name of this learner (registry key ``rff``); the same class.
+RFFRegressor = ISSGPR
+
+
+def _cholesky_upper(A: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.cholesky(A).T
+    except np.linalg.LinAlgError:
+        raise InvalidInputError(
+            "the feature Gram matrix is not positive definite (noise_var too small for the "
+            "forgetting over this batch?)"
+        ) from None
+
+
+def _cho_solve(R: np.ndarray, B: np.ndarray) -> np.ndarray:
+    from scipy.linalg import solve_triangular
+
+    return solve_triangular(R, solve_triangular(R, B, trans="T"), check_finite=False)
+
+
+def default_issgpr(spec, traj) -> ISSGPR:
+    """The default I-SSGPR of a robot for a task.
+
+    Inputs are scaled by the task's range (:func:`interrobot.experiments.runs.norm_in_for`'s
+    rule) and outputs by the robot's torque limits; from scratch the length scale is 1 range and
+    σn²/σf² = 1e-2 (tuned on seeds 0-4, docs/learners.md); a first batch of ≥ 100 samples
+    replaces them by the marginal-likelihood optimum.
+
+    Args:
+        spec: The robot's :class:`~interrobot.robots.spec.RobotSpec`.
+        traj: The task's :class:`~interrobot.trajectories.JointTrajectory`.
+    """
+    norm_in, norm_out = task_scales(spec, traj)
+    return ISSGPR(n_features=100, norm_in=norm_in, norm_out=norm_out)
+
+
+#: Registry key ``rff`` keeps working: it is I-SSGPR with the defaults above.
+default_rff = default_issgpr
+
+
+def task_scales(spec, traj) -> tuple[np.ndarray, np.ndarray]:
+    """Input scales (each input's range over the task, a tenth of its group's mean range for
+    inputs that barely move) and output scales (the torque limits [N·m]) of a robot's task."""
+    from interrobot.robots import load_robot
+
+    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
+    span = X.max(axis=0) - X.min(axis=0)
+    n = traj.q.shape[1]
+    norm_in = np.empty_like(span)
+    for g in range(3):
+        s = span[g * n : (g + 1) * n]
+        norm_in[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
+    norm_out = np.asarray(load_robot(spec.name).torque_limits, dtype=float).copy()
+    return norm_in, norm_out

@@ -1,0 +1,255 @@
+"""Pieces shared by the Gaussian-process learners (I-SSGPR and local GP regression).
+
+* Numba kernels for an upper-triangular Cholesky factor R of a symmetric positive-definite A =
+  RᵀR, stored row-major so every inner loop runs over a contiguous row: the rank-one update
+  A ← A + xxᵀ and the two triangular solves. They work on the leading ``m × m`` block in place and
+  allocate nothing.
+* Input/output checks in scikit-learn's words, raised as this package's errors.
+* Hyper-parameters (ARD length scales, signal and noise variance) by maximising the marginal
+  likelihood of an exact GP on a random subset of a batch, shared by all outputs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from interrobot.exceptions import InvalidInputError, InvalidParameterError
+
+#: Bounds of the marginal-likelihood search, in normalised units (inputs / norm_in, outputs
+#: standardised): wide enough for every robot, narrow enough that L-BFGS-B never leaves the
+#: region where the Cholesky factorisation is well conditioned.
+LENGTH_SCALE_BOUNDS = (1e-2, 1e3)
+SIGNAL_VAR_BOUNDS = (1e-2, 1e2)
+NOISE_VAR_BOUNDS = (1e-6, 1.0)
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def chol_update(R, x, m, g):  # pragma: no cover - compiled
+    """R[:m, :m] ← the upper Cholesky factor R' of RᵀR + xxᵀ, by m Givens rotations of
+    [R; xᵀ] (x[:m] is overwritten). g[:m] ← R'⁻ᵀx, read off the rotations in O(m): with
+    G [R; xᵀ] = [R'; 0], x = R'ᵀ G[:m, m], and G's last column is g_k = s_k ∏_{j<k} c_j."""
+    prod = 1.0
+    for k in range(m):
+        rkk = R[k, k]
+        xk = x[k]
+        r = math.sqrt(rkk * rkk + xk * xk)
+        c = rkk / r
+        s = xk / r
+        R[k, k] = r
+        g[k] = s * prod
+        prod *= c
+        for j in range(k + 1, m):
+            rkj = R[k, j]
+            xj = x[j]
+            R[k, j] = c * rkj + s * xj
+            x[j] = c * xj - s * rkj
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def solve_rt(R, b, m):  # pragma: no cover - compiled
+    """b[:m] ← R⁻ᵀ b (forward substitution with Rᵀ, row-wise axpy form)."""
+    for j in range(m):
+        v = b[j] / R[j, j]
+        b[j] = v
+        for i in range(j + 1, m):
+            b[i] -= R[j, i] * v
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def solve_r(R, b, m):  # pragma: no cover - compiled
+    """b[:m] ← R⁻¹ b (back substitution, row-wise dot form)."""
+    for i in range(m - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, m):
+            s -= R[i, j] * b[j]
+        b[i] = s / R[i, i]
+
+
+@njit(cache=True, nogil=True)
+def all_finite(a):  # pragma: no cover - compiled
+    for v in a.ravel():
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def validate_xy(est, X, y, reset: bool) -> tuple[np.ndarray, np.ndarray]:
+    """scikit-learn's ``validate_data`` (its messages are what the estimator checks expect), with
+    its ValueErrors raised as :class:`InvalidInputError`."""
+    from sklearn.utils.validation import validate_data
+
+    try:
+        X2, y2 = validate_data(
+            est, X, y, reset=reset, multi_output=True, y_numeric=True, dtype=np.float64
+        )
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    return np.ascontiguousarray(X2), np.asarray(y2, dtype=np.float64)
+
+
+def validate_x(est, X) -> np.ndarray:
+    from sklearn.utils.validation import validate_data
+
+    try:
+        X2 = validate_data(est, X, reset=False, dtype=np.float64)
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from None
+    return np.ascontiguousarray(X2)
+
+
+def positive_vector(value: Any, n: int, name: str) -> np.ndarray:
+    """A scalar or (n,) hyper-parameter as a positive finite (n,) float array."""
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{name} must be a positive number or ({n},) array") from None
+    if a.ndim > 1 or (a.ndim == 1 and a.shape[0] != n):
+        raise InvalidParameterError(
+            f"{name} must be a scalar or have shape ({n},) for {n} inputs/outputs; got {a.shape}"
+        )
+    a = np.broadcast_to(a, (n,)).copy()
+    if not np.all(np.isfinite(a) & (a > 0)):
+        raise InvalidParameterError(f"{name} must be finite and > 0; got {value!r}")
+    return a
+
+
+def jsonable(params: dict[str, Any]) -> dict[str, Any]:
+    out = {}
+    for key, value in params.items():
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif isinstance(value, np.generic):
+            value = value.item()
+        out[key] = value
+    json.dumps(out)  # fails loudly on a parameter that cannot be stored
+    return out
+
+
+# ---------------------------------------------------------------------- hyper-parameters
+
+
+def ml_hyperparameters(
+    Z: np.ndarray,
+    Yn: np.ndarray,
+    length_scale0: np.ndarray,
+    signal_var0: float,
+    noise_var0: float,
+    max_samples: int,
+    seed: int | None,
+    min_length_scale: float = LENGTH_SCALE_BOUNDS[0],
+) -> tuple[np.ndarray, float, float]:
+    """ARD length scales, signal and noise variance maximising an exact GP's marginal likelihood.
+
+    The kernel is k(z, z') = σf² exp(−½ Σᵢ (zᵢ − z'ᵢ)² / ℓᵢ²) + σn² δ, shared by every output
+    (the log-likelihoods of the outputs add up). L-BFGS-B from the given start, on at most
+    ``max_samples`` samples drawn without replacement with ``seed``.
+
+    Args:
+        Z: Normalised inputs, (n, n_in).
+        Yn: Standardised outputs, (n, n_out).
+        length_scale0: Start of the length scales, (n_in,).
+        signal_var0: Start of σf².
+        noise_var0: Start of σn².
+        max_samples: Size of the subset the likelihood is computed on.
+        seed: Seed of the subset.
+        min_length_scale: Lower bound of the length scales: an exact GP fitted on a small
+            region (babbling) picks length scales far shorter than the region the learner must
+            then generalise to.
+
+    Returns:
+        (length_scale (n_in,), signal_var, noise_var).
+    """
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+    if len(Z) > max_samples:
+        idx = np.random.default_rng(seed).choice(len(Z), size=max_samples, replace=False)
+        Z, Yn = Z[np.sort(idx)], Yn[np.sort(idx)]
+    lo, hi = max(min_length_scale, LENGTH_SCALE_BOUNDS[0]), LENGTH_SCALE_BOUNDS[1]
+    kernel = ConstantKernel(
+        float(np.clip(signal_var0, *SIGNAL_VAR_BOUNDS)), SIGNAL_VAR_BOUNDS
+    ) * RBF(np.clip(length_scale0, lo, hi), (lo, hi)) + WhiteKernel(
+        float(np.clip(noise_var0, *NOISE_VAR_BOUNDS)), NOISE_VAR_BOUNDS
+    )
+    gp = GaussianProcessRegressor(kernel, alpha=1e-10, normalize_y=False, random_state=seed)
+    with warnings.catch_warnings():
+        # A bound reached (an input that does not matter: ℓ → upper bound) is a valid answer.
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gp.fit(Z, Yn)
+    k = gp.kernel_
+    ell = np.broadcast_to(np.asarray(k.k1.k2.length_scale, dtype=float), (Z.shape[1],)).copy()
+    return ell, float(k.k1.k1.constant_value), float(k.k2.noise_level)
+
+
+def ssgp_neg_log_likelihood(theta: np.ndarray, Z: np.ndarray, Yn: np.ndarray, W: np.ndarray):
+    """Negative log marginal likelihood of the sparse spectrum GP, summed over outputs.
+
+    θ = (log ℓ (n_in), log σf², log σn²); W (D, n_in) the fixed standard-normal frequencies.
+    With Φ = √(σf²/D) [cos(Z Ωᵀ), sin(Z Ωᵀ)], Ω = W / ℓ, and A = ΦᵀΦ + σn² I (m = 2D):
+    −log p(y) = ½ [(yᵀy − yᵀΦA⁻¹Φᵀy)/σn² + log|A| + (n − m) log σn² + n log 2π] per output.
+    """
+    n_in = Z.shape[1]
+    ell = np.exp(theta[:n_in])
+    sf2, sn2 = np.exp(theta[n_in]), np.exp(theta[n_in + 1])
+    D = W.shape[0]
+    U = Z @ (W / ell).T
+    Phi = math.sqrt(sf2 / D) * np.hstack([np.cos(U), np.sin(U)])
+    n, m = Phi.shape
+    A = Phi.T @ Phi + sn2 * np.eye(m)
+    try:
+        L = np.linalg.cholesky(A)
+    except np.linalg.LinAlgError:
+        return 1e20
+    from scipy.linalg import solve_triangular
+
+    B = solve_triangular(L, Phi.T @ Yn, lower=True, check_finite=False)
+    quad = (np.sum(Yn * Yn) - np.sum(B * B)) / sn2
+    n_out = Yn.shape[1]
+    logdet = 2.0 * np.sum(np.log(np.diag(L)))
+    return 0.5 * (quad + n_out * (logdet + (n - m) * np.log(sn2) + n * np.log(2 * np.pi)))
+
+
+def ml_ssgp_hyperparameters(
+    Z: np.ndarray,
+    Yn: np.ndarray,
+    W: np.ndarray,
+    length_scale0: np.ndarray,
+    signal_var0: float,
+    noise_var0: float,
+    max_samples: int,
+    seed: int | None,
+    min_length_scale: float = LENGTH_SCALE_BOUNDS[0],
+) -> tuple[np.ndarray, float, float]:
+    """ARD length scales, σf² and σn² maximising the sparse spectrum GP's own marginal likelihood
+    (:func:`ssgp_neg_log_likelihood`, the fixed frequencies W), L-BFGS-B from the given start on
+    at most ``max_samples`` samples drawn with ``seed``. Unlike the exact GP's optimum, this one
+    accounts for the finite number of features (an exact GP's tiny noise overfits with them)."""
+    from scipy.optimize import minimize
+
+    if len(Z) > max_samples:
+        idx = np.sort(np.random.default_rng(seed).choice(len(Z), size=max_samples, replace=False))
+        Z, Yn = Z[idx], Yn[idx]
+    lo = max(min_length_scale, LENGTH_SCALE_BOUNDS[0])
+    bounds = [(np.log(lo), np.log(LENGTH_SCALE_BOUNDS[1]))] * Z.shape[1]
+    bounds += [tuple(np.log(SIGNAL_VAR_BOUNDS)), tuple(np.log(NOISE_VAR_BOUNDS))]
+    x0 = np.concatenate(
+        [np.log(np.clip(length_scale0, lo, LENGTH_SCALE_BOUNDS[1])), [np.log(signal_var0)],
+         [np.log(noise_var0)]]
+    )
+    x0 = np.clip(x0, [b[0] for b in bounds], [b[1] for b in bounds])
+    res = minimize(
+        ssgp_neg_log_likelihood, x0, args=(Z, Yn, W), method="L-BFGS-B", bounds=bounds,
+        options=dict(maxiter=60),
+    )
+    n_in = Z.shape[1]
+    return np.exp(res.x[:n_in]), float(np.exp(res.x[n_in])), float(np.exp(res.x[n_in + 1]))
