@@ -11,8 +11,9 @@ from interrobot.learners.base import (
     norm_in_for,
     save_learner,
 )
+from interrobot.learners.lgp import LocalGPR, default_lgp
 from interrobot.learners.lwpr import LWPR, default_lwpr
-from interrobot.learners.rff import RFFRegressor, default_rff
+from interrobot.learners.rff import ISSGPR, RFFRegressor, default_issgpr
 
 LEARNERS.add(
     "lwpr",
@@ -21,8 +22,21 @@ LEARNERS.add(
     ),
 )
 LEARNERS.add(
-    "rff",
-    LearnerEntry(default_rff, "RFF-RLS", "learner.pkl", "random Fourier features + exact RLS"),
+    "issgpr",
+    LearnerEntry(
+        default_issgpr,
+        "I-SSGPR",
+        "learner.npz",
+        "incremental sparse spectrum GP (Gijsberts & Metta 2013), ML-II on the first batch",
+    ),
+)
+# The name 0.1.0 used for the random-feature learner, which I-SSGPR now is.
+LEARNERS.add("rff", LEARNERS.get("issgpr"))
+LEARNERS.add(
+    "lgp",
+    LearnerEntry(
+        default_lgp, "LGP", "learner.npz", "local GP regression (Nguyen-Tuong et al. 2009)"
+    ),
 )
 
 __all__ = [
@@ -30,6 +44,8 @@ __all__ = [
     "LWPR",
     "Learner",
     "LearnerEntry",
+    "ISSGPR",
+    "LocalGPR",
     "RFFRegressor",
     "make_learner",
     "norm_in_for",
