@@ -24,19 +24,20 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from typing import Any
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.storage import save_npz_atomic
 
 __all__ = ["LWPR", "load"]
 
-FILE_FORMAT = "interrobot-lwpr"
-FILE_VERSION = 1
+FILE_FORMAT = F.FILE_FORMAT
+FILE_VERSION = F.FILE_VERSION
 _INITIAL_CAPACITY = 16
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
@@ -334,8 +335,13 @@ class LWPR(RegressorMixin, BaseEstimator):
     # ------------------------------------------------------------ save and load
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the fitted model to an ``.npz`` file (format in docs/lwpr.md), atomically."""
+        """Write the fitted model to an ``.npz`` file (format in docs/lwpr.md), atomically.
+
+        The hyper-parameters must be valid (as :meth:`load` will check them); a file written
+        here always loads.
+        """
         self._check_fitted()
+        _validated(self.get_params(), self.n_features_in_, self.n_outputs_)
         used = max(int(self._s_n_rf.max()), 1)
         arrays: dict[str, np.ndarray] = {}
         for name in _STATE:
@@ -354,35 +360,24 @@ class LWPR(RegressorMixin, BaseEstimator):
         arrays["norm_in"], arrays["norm_out"] = self._s_norm_in, self._s_norm_out
         arrays["init_M"], arrays["init_D"] = self._s_init_M, self._s_init_D
         arrays["init_alpha"] = self._s_init_alpha
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".lwpr-", suffix=".npz.tmp", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        arrays[F.CHECKSUM_KEY] = np.array(F.checksum(arrays))
+        save_npz_atomic(path, **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> LWPR:
-        """Read a model written by :meth:`save`; it predicts exactly as the saved one."""
-        with np.load(os.fspath(path), allow_pickle=False) as f:
-            meta = json.loads(str(f["meta_json"]))
-            if meta.get("format") != FILE_FORMAT or meta.get("version") != FILE_VERSION:
-                raise InvalidInputError(
-                    f"{os.fspath(path)!r} is not an {FILE_FORMAT} file of version {FILE_VERSION}"
-                )
-            model = cls(**meta["params"])
-            model.n_features_in_ = int(meta["n_features_in"])
-            model.n_outputs_ = int(meta["n_outputs"])
-            model._y_1d = bool(meta["y_1d"])
-            for name in ("fprm", "norm_in", "norm_out", "init_M", "init_D", "init_alpha"):
-                setattr(model, "_s_" + name, np.ascontiguousarray(f[name]))
-            for name in _STATE:
-                setattr(model, "_s_" + name, np.ascontiguousarray(f[name]))
+        """Read a model written by :meth:`save`; it predicts exactly as the saved one.
+
+        Every field is checked first (docs/reliability.md lists what): a file that is not a
+        valid model raises :class:`InvalidInputError` naming the file and the bad field.
+        File-system errors (missing file, a folder, no permission) raise ``OSError``.
+        """
+        meta, arrays = F.read(path)
+        model = cls(**meta["params"])
+        model.n_features_in_ = meta["n_features_in"]
+        model.n_outputs_ = meta["n_outputs"]
+        model._y_1d = meta["y_1d"]
+        for name in F.SETUP + _STATE:
+            setattr(model, "_s_" + name, np.ascontiguousarray(arrays[name]))
         model._finish_setup()
         return model
 

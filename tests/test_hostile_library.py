@@ -1,0 +1,257 @@
+"""Hostile input to the library (issue 14): every case must end in one clear line, write nothing
+and never reach a numba kernel or MuJoCo with something that could crash them."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+
+import numpy as np
+import pytest
+
+from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.learners.lwpr import LWPR, load
+
+
+def _one_line(exc: pytest.ExceptionInfo) -> str:
+    msg = str(exc.value)
+    assert "\n" not in msg, msg
+    return msg
+
+
+def _listing(folder) -> list[str]:
+    return sorted(os.listdir(folder))
+
+
+# ------------------------------------------------------------------ 1. LWPR.load
+
+
+@pytest.fixture(scope="module")
+def lwpr_model() -> LWPR:
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(300, 3))
+    return LWPR(init_D=20.0).fit(X, np.sin(X).sum(axis=1))
+
+
+@pytest.fixture
+def saved(tmp_path, lwpr_model) -> str:
+    path = str(tmp_path / "model.npz")
+    lwpr_model.save(path)
+    return path
+
+
+def _arrays(path: str) -> dict[str, np.ndarray]:
+    with np.load(path) as f:
+        return dict(f)
+
+
+def _edited(path: str, keep_checksum: bool = False, **changes) -> str:
+    """A copy of the file with some arrays replaced, as an old file (no checksum) by default."""
+    arrays = _arrays(path)
+    if not keep_checksum:
+        del arrays["sha256"]
+    for key, change in changes.items():
+        arrays[key] = change(arrays[key]) if callable(change) else change
+    out = os.path.join(os.path.dirname(path), "edited.npz")
+    np.savez(out, **arrays)
+    return out
+
+
+def _meta(change):
+    def edit(a):
+        meta = json.loads(str(a))
+        change(meta)
+        return np.array(json.dumps(meta))
+
+    return edit
+
+
+def _load_fails(path: str) -> str:
+    folder = os.path.dirname(path)
+    before = _listing(folder)
+    with pytest.raises(InvalidInputError) as exc:
+        load(path)
+    assert _listing(folder) == before
+    return _one_line(exc)
+
+
+def test_lwpr_saved_file_has_checksum_and_old_files_without_it_load(saved, lwpr_model):
+    assert re.fullmatch("[0-9a-f]{64}", str(_arrays(saved)["sha256"]))
+    X = np.random.default_rng(1).uniform(-1, 1, size=(50, 3))
+    for path in (saved, _edited(saved)):
+        np.testing.assert_array_equal(load(path).predict(X), lwpr_model.predict(X))
+
+
+INVALID = "edited.npz: invalid interrobot-lwpr file: "
+EDITS = {
+    "n_features_in=5": (
+        dict(meta_json=_meta(lambda m: m.update(n_features_in=5))),
+        "meta_json: n_features_in=5, n_outputs=1 do not match the arrays (rf_c has shape "
+        "(1, 47, 3), norm_in (3,), norm_out (1,))",
+    ),
+    "params w_gen=5.0": (
+        dict(meta_json=_meta(lambda m: m["params"].update(w_gen=5.0))),
+        "meta_json: params: w_gen must be in (0, 1); got 5.0",
+    ),
+    "params unknown name": (
+        dict(meta_json=_meta(lambda m: m["params"].update(speed=1))),
+        "meta_json: params: unexpected or missing names ['speed']",
+    ),
+    "fprm w_gen=5.0": (
+        dict(fprm=lambda f: np.r_[5.0, f[1:]]),
+        "fprm: w_gen must be in (0, 1); got 5.0",
+    ),
+    "fprm kernel=7": (
+        dict(fprm=lambda f: np.r_[f[:-1], 7.0]),
+        "fprm: kernel (slot 12) must be 0 or 1; got 7.0",
+    ),
+    "NaN in rf_c": (dict(rf_c=lambda c: c * np.nan), "rf_c: has non-finite values (NaN or inf)"),
+    "rf_c wrong shape": (
+        dict(rf_c=lambda c: c[:, :, :2]),
+        "rf_c: has shape (1, 47, 2), expected (1, 47, 3) (n_features_in=3, n_outputs=1, 47 RF "
+        "slots)",
+    ),
+    "rf_mat wrong shape": (
+        dict(rf_mat=lambda c: c[:, :10]),
+        "rf_mat: has shape (1, 10, 8, 3, 3), expected (1, 47, 8, 3, 3) (n_features_in=3, "
+        "n_outputs=1, 47 RF slots)",
+    ),
+    "n_rf beyond slots": (
+        dict(n_rf=lambda c: c + 100),
+        "n_rf: RF counts [147] must be in [0, 47] (the RF slots)",
+    ),
+    "projections 0": (
+        dict(rf_int=lambda c: c * 0),
+        "rf_int: number of projections must be in [1, 3] for every RF in use",
+    ),
+    "projections > n": (
+        dict(rf_int=lambda c: c * 0 + 9),
+        "rf_int: number of projections must be in [1, 3] for every RF in use",
+    ),
+    "float32": (
+        dict(rf_vec=lambda c: c.astype(np.float32)),
+        "rf_vec: has dtype <f4, expected float64",
+    ),
+    "big-endian": (dict(rf_c=lambda c: c.astype(">f8")), "rf_c: has dtype >f8, expected float64"),
+    "int as float": (dict(n_rf=lambda c: c.astype(float)), "n_rf: has dtype <f8, expected int64"),
+    "negative norm_in": (
+        dict(norm_in=lambda c: -c),
+        "norm_in: norm_in must be a positive finite scalar or (3,) array (one scale per input); "
+        "got array([-1., -1., -1.])",
+    ),
+    "init_M not factor": (
+        dict(init_M=lambda c: 2 * c),
+        "init_M: is not the Cholesky factor of init_D (init_D = init_Mᵀ init_M)",
+    ),
+    "rf_md not diagonal": (dict(rf_md=lambda c: c + 1), "rf_md: must equal the diagonal of rf_M"),
+    "lambda > 1": (
+        dict(rf_vec=lambda c: np.where(np.arange(9)[:, None] == 8, 2.0, c)),
+        "rf_vec: forgetting factors must be in (0, 1]",
+    ),
+    "negative count": (
+        dict(gstat=lambda c: np.r_[-1.0, c[1:]]),
+        "gstat: sample count must be a whole number >= 0; got -1.0",
+    ),
+    "meta not JSON": (dict(meta_json=np.array("{oops")), "meta_json: not JSON: Expecting "
+                      "property name enclosed in double quotes: line 1 column 2 (char 1)"),
+}
+
+
+@pytest.mark.parametrize("case", EDITS, ids=list(EDITS))
+def test_lwpr_load_refuses_edited_field(saved, case):
+    changes, expected = EDITS[case]
+    assert _load_fails(_edited(saved, **changes)) == os.path.join(
+        os.path.dirname(saved), INVALID + expected
+    )
+
+
+def test_lwpr_load_refuses_edit_behind_checksum(saved):
+    edit = _meta(lambda m: m["params"].update(w_gen=0.2))
+    path = _edited(saved, keep_checksum=True, meta_json=edit)
+    assert _load_fails(path).endswith(
+        INVALID + "sha256: does not match the content (the file was changed)"
+    )
+
+
+def _write(path: str, data: bytes) -> str:
+    with open(path, "wb") as f:
+        f.write(data)
+    return path
+
+
+def test_lwpr_load_refuses_foreign_files(tmp_path, saved):
+    data = open(saved, "rb").read()
+    text = _write(str(tmp_path / "t.npz"), b"hello\n")
+    empty = _write(str(tmp_path / "e.npz"), b"")
+    half = _write(str(tmp_path / "h.npz"), data[: len(data) // 2])
+    npy = str(tmp_path / "a.npy")
+    np.save(npy, np.zeros(3))
+    other = str(tmp_path / "o.npz")
+    np.savez(other, x=np.zeros(3))
+    squeezed = str(tmp_path / "c.npz")
+    np.savez_compressed(squeezed, **_arrays(saved))
+    pickled = str(tmp_path / "p.npz")
+    np.savez(pickled, **{**_arrays(saved), "rf_c": np.array([object()], dtype=object)})
+    not_zip = "not a NumPy .npz archive: File is not a zip file"
+    cases = {
+        text: not_zip,
+        empty: "file: it is empty",
+        half: not_zip,
+        npy: not_zip,
+        other: "meta_json: missing",
+        squeezed: "gstat: compressed or larger than the file (the format is an uncompressed npz)",
+        pickled: "rf_c: unreadable: it holds Python objects",
+    }
+    for path, why in cases.items():
+        msg = _load_fails(path)
+        assert msg == f"{path}: not an interrobot-lwpr file ({why})" or msg.startswith(
+            f"{path}: not an interrobot-lwpr file (file: {why}"
+        ), msg
+
+
+def test_lwpr_load_truncated_at_every_length_fails_cleanly(tmp_path, saved):
+    data = open(saved, "rb").read()
+    path = str(tmp_path / "cut.npz")
+    for n in range(0, len(data), 997):
+        _write(path, data[:n])
+        assert _load_fails(path).startswith(f"{path}: not an interrobot-lwpr file (")
+
+
+def test_lwpr_load_bit_flips_fail_cleanly_or_change_nothing(tmp_path, saved, lwpr_model):
+    """Flip one bit at every 7th byte: each file is refused in one line, or (a flip in a zip
+    header field nobody reads, e.g. a time stamp) loads the identical model."""
+    data = open(saved, "rb").read()
+    path = str(tmp_path / "flip.npz")
+    X = np.random.default_rng(2).uniform(-1, 1, size=(30, 3))
+    refused = 0
+    for i in range(0, len(data), 7):
+        flipped = bytearray(data)
+        flipped[i] ^= 0x10
+        _write(path, bytes(flipped))
+        try:
+            model = load(path)
+        except InvalidInputError as exc:
+            assert "\n" not in str(exc) and str(exc).startswith(path)
+            refused += 1
+        else:
+            np.testing.assert_array_equal(model.predict(X), lwpr_model.predict(X))
+    assert refused > 0.9 * len(range(0, len(data), 7))
+
+
+def test_lwpr_load_folder_and_missing_file(tmp_path):
+    with pytest.raises(IsADirectoryError, match="is a folder, not an LWPR model file"):
+        load(tmp_path)
+    with pytest.raises(FileNotFoundError):
+        load(tmp_path / "none.npz")
+
+
+def test_lwpr_save_refuses_invalid_params_and_writes_nothing(tmp_path, lwpr_model):
+    with pytest.raises(NotFittedError):
+        LWPR().save(tmp_path / "a.npz")
+    model = LWPR(init_D=20.0).fit(np.zeros((3, 3)), np.zeros(3))
+    model.set_params(w_gen=5.0)
+    with pytest.raises(InvalidParameterError) as exc:
+        model.save(tmp_path / "b.npz")
+    assert _one_line(exc) == "w_gen must be in (0, 1); got 5.0"
+    assert _listing(tmp_path) == []
