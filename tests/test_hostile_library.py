@@ -6,12 +6,24 @@ from __future__ import annotations
 import json
 import os
 import re
+import subprocess
+import sys
 
+import mujoco
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.exceptions import (
+    InvalidInputError,
+    InvalidModelError,
+    InvalidParameterError,
+    NotFittedError,
+)
 from interrobot.learners.lwpr import LWPR, load
+from interrobot.robots.robot import Robot
+from interrobot.robots.spec import PIDGains
+
+from .conftest import PID, TWO_LINK_XML
 
 
 def _one_line(exc: pytest.ExceptionInfo) -> str:
@@ -255,3 +267,170 @@ def test_lwpr_save_refuses_invalid_params_and_writes_nothing(tmp_path, lwpr_mode
         model.save(tmp_path / "b.npz")
     assert _one_line(exc) == "w_gen must be in (0, 1); got 5.0"
     assert _listing(tmp_path) == []
+
+
+# ------------------------------------------------------------------ 3. robots and MJCF
+
+ASSETS = os.path.join(os.path.dirname(__file__), "..", "src", "interrobot", "robots", "assets")
+
+
+def _xml(tmp_path, extra: str = "", actuator: str | None = None) -> str:
+    """The conftest's two-link arm with extra top-level MJCF elements."""
+    xml = TWO_LINK_XML.replace("</mujoco>", extra + "\n</mujoco>")
+    if actuator is not None:
+        xml = xml.replace('<motor joint="j2" ctrlrange="-40 40"/>', actuator)
+    path = tmp_path / "arm.xml"
+    path.write_text(xml)
+    return str(path)
+
+
+COUPLINGS = {
+    "joint equality": (
+        '<equality><joint name="couple" joint1="j1" joint2="j2"/></equality>',
+        "equality constraints (joint couple)",
+    ),
+    "weld": ('<equality><weld body1="l2"/></equality>', "equality constraints (weld #0)"),
+    "connect": (
+        '<equality><connect name="pin" body1="l2" anchor="0 0 0.1"/></equality>',
+        "equality constraints (connect pin)",
+    ),
+}
+TENDONS = {
+    "stiff tendon": '<tendon><fixed name="t" stiffness="5"><joint joint="j1" coef="1"/>'
+    '<joint joint="j2" coef="-1"/></fixed></tendon>',
+    "limited tendon": '<tendon><fixed name="t" range="-0.1 0.1"><joint joint="j1" coef="1"/>'
+    '<joint joint="j2" coef="1"/></fixed></tendon>',
+}
+
+
+@pytest.mark.parametrize("case", COUPLINGS, ids=list(COUPLINGS))
+def test_mjcf_with_equality_constraint_is_refused(tmp_path, case):
+    extra, what = COUPLINGS[case]
+    with pytest.raises(InvalidModelError) as exc:
+        Robot.from_mjcf(_xml(tmp_path, extra), ee_site="ee", pid=PID)
+    assert _one_line(exc) == (
+        f"model 'arm' has {what}: they couple joints or bodies, which the per-joint controller "
+        "cannot handle; remove them"
+    )
+
+
+@pytest.mark.parametrize("case", TENDONS, ids=list(TENDONS))
+def test_mjcf_with_coupling_tendon_is_refused(tmp_path, case):
+    with pytest.raises(InvalidModelError) as exc:
+        Robot.from_mjcf(_xml(tmp_path, TENDONS[case]), ee_site="ee", pid=PID)
+    assert _one_line(exc) == (
+        "model 'arm' has tendons ['t'] with limits, springs, damping, friction or armature: they "
+        "couple joints, which the per-joint controller cannot handle; remove them"
+    )
+
+
+def test_mjcf_passive_tendon_is_accepted(tmp_path):
+    tendon = '<tendon><fixed name="t"><joint joint="j1" coef="1"/></fixed></tendon>'
+    assert Robot.from_mjcf(_xml(tmp_path, tendon), ee_site="ee", pid=PID).n_dof == 2
+
+
+def test_mjcf_filtered_actuator_is_refused(tmp_path):
+    general = '<general joint="j2" dyntype="filter" dynprm="0.05" ctrlrange="-40 40"/>'
+    with pytest.raises(InvalidModelError) as exc:
+        Robot.from_mjcf(_xml(tmp_path, actuator=general), ee_site="ee", pid=PID)
+    assert _one_line(exc) == (
+        "model 'arm': actuators ['#1'] have activation dynamics (dyntype): a Robot needs plain "
+        "torque motors"
+    )
+
+
+@pytest.mark.parametrize(
+    "gains, expected",
+    [
+        (dict(p=-1.0, i=0.0, d=0.1), "PID gain p must be a finite number >= 0 [N·m/rad] or a "
+         "sequence of them (one per joint); got -1.0"),
+        (dict(p=1.0, i=float("nan"), d=0.1), "PID gain i must be a finite number >= 0 "
+         "[N·m/(rad·s)] or a sequence of them (one per joint); got nan"),
+        (dict(p=1.0, i=0.0, d=[0.1, -0.1]), "PID gain d must be a finite number >= 0 [N·m·s/rad] "
+         "or a sequence of them (one per joint); got [0.1, -0.1]"),
+        (dict(p="abc", i=0.0, d=0.1), "PID gain p must be a finite number >= 0 [N·m/rad] or a "
+         "sequence of them (one per joint); got 'abc'"),
+        (dict(p=True, i=0.0, d=0.1), "PID gain p must be a finite number >= 0 [N·m/rad] or a "
+         "sequence of them (one per joint); got True"),
+    ],
+)
+def test_pid_gains_must_be_finite_and_non_negative(gains, expected):
+    with pytest.raises(InvalidParameterError) as exc:
+        PIDGains(**gains)
+    assert _one_line(exc) == expected
+
+
+def test_pid_gains_per_joint():
+    model = mujoco.MjModel.from_xml_string(TWO_LINK_XML)
+    robot = Robot(model, ee_site="ee", pid=PIDGains(p=[5.0, 3.0], i=0.01, d=(0.1, 0.2)))
+    np.testing.assert_array_equal(robot.model.actuator_biasprm[:, 1], [-5.0, -3.0])
+    with pytest.raises(InvalidParameterError) as exc:
+        Robot(model, ee_site="ee", pid=PIDGains(p=[5.0, 3.0, 1.0], i=0.01, d=0.1))
+    assert _one_line(exc) == (
+        "PID gain p of 'robot' has 3 values but the arm has 2 joints: give one value, or one per "
+        "joint"
+    )
+    with pytest.raises(InvalidParameterError) as exc:
+        Robot(model, ee_site="ee", pid=(5.0, 0.01, 0.1))
+    assert _one_line(exc) == (
+        "pid of 'robot' must be a PIDGains(p=..., i=..., d=...); got (5.0, 0.01, 0.1)"
+    )
+
+
+def test_per_joint_equal_gains_track_like_scalar_gains():
+    model = mujoco.MjModel.from_xml_string(TWO_LINK_XML)
+    home = np.array([0.5, 1.2])
+    results = []
+    for pid in (PID, PIDGains(p=[PID.p] * 2, i=[PID.i] * 2, d=[PID.d] * 2)):
+        robot = Robot(model, ee_site="ee", pid=pid, home=home)
+        results.append([robot.step(np.zeros(2), home + 0.05, np.zeros(2)).tau for _ in range(5)])
+    assert np.abs(results[0]).max() > 0.1
+    np.testing.assert_array_equal(results[0], results[1])
+
+
+@pytest.mark.parametrize(
+    "limits, expected",
+    [
+        ([1.0, 2.0], "must be a scalar or have shape (3,), one per actuated joint; got shape (2,)"),
+        ("abc", "must be a number or one number per joint [N·m]; got 'abc'"),
+        ([1.0, "x", 2.0], "must be a number or one number per joint [N·m]; got [1.0, 'x', 2.0]"),
+        ([1.0, -2.0, 3.0], "must be finite and > 0 [N·m]; got [1.0, -2.0, 3.0]"),
+        (float("inf"), "must be finite and > 0 [N·m]; got [inf, inf, inf]"),
+        (0.0, "must be finite and > 0 [N·m]; got [0.0, 0.0, 0.0]"),
+    ],
+)
+def test_torque_limits_shape_and_value(limits, expected):
+    with pytest.raises(InvalidParameterError) as exc:
+        Robot.from_mjcf(
+            os.path.join(ASSETS, "arm3.xml"), ee_site="ee", pid=PID, torque_limits=limits
+        )
+    assert _one_line(exc) == "torque_limits of 'arm3' " + expected
+
+
+def test_mjcf_folder_and_bad_path(tmp_path):
+    with pytest.raises(InvalidModelError) as exc:
+        Robot.from_mjcf(tmp_path, ee_site="ee", pid=PID)
+    assert _one_line(exc) == f"MJCF path {str(tmp_path)!r} is a folder, not an MJCF file"
+    with pytest.raises(InvalidParameterError) as exc:
+        Robot.from_mjcf(None, ee_site="ee", pid=PID)
+    assert _one_line(exc) == "MJCF path must be a file path; got None"
+
+
+def test_ee_site_none_is_refused_without_crashing():
+    """MuJoCo's binding passes None on as a NULL name and mj_name2id dereferences it (the
+    interpreter died with SIGSEGV): run it in a child so a regression cannot kill the tests."""
+    code = (
+        "from interrobot.robots.robot import Robot; from interrobot.robots.spec import PIDGains\n"
+        f"Robot.from_mjcf({os.path.join(ASSETS, 'arm3.xml')!r}, ee_site=None, "
+        "pid=PIDGains(p=20, i=0.01, d=0.5))"
+    )
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(__file__), "..", "src"))
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert proc.returncode == 1, (proc.returncode, proc.stderr)
+    assert proc.stderr.strip().splitlines()[-1] == (
+        "interrobot.exceptions.InvalidParameterError: ee_site of 'arm3' must be the name of a "
+        "site (a non-empty string); got None; its sites are ['ee']"
+    )
+    for site in ("", 3):
+        with pytest.raises(InvalidParameterError, match="must be the name of a site"):
+            Robot.from_mjcf(os.path.join(ASSETS, "arm3.xml"), ee_site=site, pid=PID)

@@ -83,7 +83,17 @@ class Robot:
         self.q_lower = m.jnt_range[:, 0].copy()
         self.q_upper = m.jnt_range[:, 1].copy()
         self.torque_limits = self._resolve_torque_limits(torque_limits)
+        if not isinstance(pid, PIDGains):
+            raise InvalidParameterError(
+                f"pid of {name!r} must be a PIDGains(p=..., i=..., d=...); got {pid!r}"
+            )
         self.pid = pid
+        # Scalars stay scalars (the hot loop multiplies by them); sequences become (n,) arrays.
+        arrays = pid.per_joint(self.n_dof, name)
+        self._kp, self._ki, self._kd = (
+            g if isinstance(g, float) else a
+            for g, a in zip((pid.p, pid.i, pid.d), arrays, strict=True)
+        )
         self.physics_dt = float(m.opt.timestep)
         if control_dt <= 0 or not np.isfinite(control_dt):
             raise InvalidParameterError(
@@ -120,7 +130,12 @@ class Robot:
         **kwargs,
     ) -> Robot:
         """Load a user's arm from an MJCF file, validated with clear errors."""
-        path = os.fspath(path)
+        try:
+            path = os.fspath(path)
+        except TypeError:
+            raise InvalidParameterError(f"MJCF path must be a file path; got {path!r}") from None
+        if os.path.isdir(path):
+            raise InvalidModelError(f"MJCF path {path!r} is a folder, not an MJCF file")
         if not os.path.isfile(path):
             raise InvalidModelError(f"MJCF file {path!r} does not exist")
         try:
@@ -186,6 +201,7 @@ class Robot:
             raise InvalidModelError(
                 f"model {self.name!r}: list the actuators in joint order (got joints {actuated})"
             )
+        self._validate_couplings()
         if not np.all(m.jnt_limited):
             free = [
                 mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
@@ -194,6 +210,51 @@ class Robot:
             ]
             raise InvalidModelError(
                 f"model {self.name!r}: joints {free} have no range; IK needs joint limits"
+            )
+
+    def _validate_couplings(self) -> None:
+        """Refuse what couples joints or filters torques: the controller is one PID per joint
+        with the torque applied directly, and learning assumes one torque per joint."""
+        m = self.model
+        obj = mujoco.mjtObj
+        if m.neq:
+            eqs = [
+                f"{mujoco.mjtEq(int(m.eq_type[e])).name[5:].lower()} "
+                f"{mujoco.mj_id2name(m, obj.mjOBJ_EQUALITY, e) or f'#{e}'}"
+                for e in range(m.neq)
+            ]
+            raise InvalidModelError(
+                f"model {self.name!r} has equality constraints ({', '.join(eqs)}): they couple "
+                "joints or bodies, which the per-joint controller cannot handle; remove them"
+            )
+        effects = ("stiffness", "damping", "frictionloss", "armature", "stiffnesspoly",
+                   "dampingpoly")
+        coupled = [
+            mujoco.mj_id2name(m, obj.mjOBJ_TENDON, t) or f"#{t}"
+            for t in range(m.ntendon)
+            if m.tendon_limited[t]
+            or any(np.any(getattr(m, "tendon_" + f, np.zeros((m.ntendon, 1)))[t]) for f in effects)
+        ]
+        if coupled:
+            raise InvalidModelError(
+                f"model {self.name!r} has tendons {coupled} with limits, springs, damping, "
+                "friction or armature: they couple joints, which the per-joint controller cannot "
+                "handle; remove them"
+            )
+        filtered = [
+            mujoco.mj_id2name(m, obj.mjOBJ_ACTUATOR, a) or f"#{a}"
+            for a in range(m.nu)
+            if m.actuator_dyntype[a] != mujoco.mjtDyn.mjDYN_NONE
+        ]
+        if filtered:
+            raise InvalidModelError(
+                f"model {self.name!r}: actuators {filtered} have activation dynamics (dyntype): "
+                "a Robot needs plain torque motors"
+            )
+        if m.nv != m.njnt or m.nflex:
+            raise InvalidModelError(
+                f"model {self.name!r} has {m.nv} degrees of freedom for {m.njnt} joints "
+                "(flexes or other deformables): only arms of hinge joints are supported"
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
@@ -206,12 +267,38 @@ class Robot:
                 )
             limits = np.max(np.abs(m.actuator_ctrlrange), axis=1)
         else:
-            limits = np.broadcast_to(np.asarray(torque_limits, dtype=float), (self.n_dof,)).copy()
+            return self._check_torque_limits(torque_limits)
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
             raise InvalidModelError(
                 f"torque limits of {self.name!r} must be positive and finite, got {limits}"
             )
         return limits
+
+    def _check_torque_limits(self, torque_limits) -> np.ndarray:
+        n = self.n_dof
+        what = f"torque_limits of {self.name!r}"
+        if isinstance(torque_limits, str | bytes) or np.iscomplexobj(torque_limits):
+            raise InvalidParameterError(
+                f"{what} must be a number or one number per joint [N·m]; got {torque_limits!r}"
+            )
+        try:
+            limits = np.asarray(torque_limits, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"{what} must be a number or one number per joint [N·m]; got {torque_limits!r}"
+            ) from None
+        if limits.ndim == 0:
+            limits = np.full(n, float(limits))
+        if limits.shape != (n,):
+            raise InvalidParameterError(
+                f"{what} must be a scalar or have shape ({n},), one per actuated joint; got "
+                f"shape {limits.shape}"
+            )
+        if not (np.isfinite(limits).all() and (limits > 0).all()):
+            raise InvalidParameterError(
+                f"{what} must be finite and > 0 [N·m]; got {limits.tolist()}"
+            )
+        return limits.copy()
 
     def _resolve_home(self, home) -> np.ndarray:
         if home is None:
@@ -233,8 +320,8 @@ class Robot:
         m.actuator_gear[:, :] = 0.0
         m.actuator_gear[:, 0] = 1.0
         m.actuator_biasprm[:, :] = 0.0
-        m.actuator_biasprm[:, 1] = -self.pid.p
-        m.actuator_biasprm[:, 2] = -self.pid.d
+        m.actuator_biasprm[:, 1] = -self._kp
+        m.actuator_biasprm[:, 2] = -self._kd
         m.actuator_ctrllimited[:] = 0
         m.actuator_forcelimited[:] = 1
         m.actuator_forcerange[:, 0] = -self.torque_limits
@@ -294,7 +381,7 @@ class Robot:
         tau_ff = np.minimum(np.maximum(tau_ff, -self._ff_bound), self._ff_bound)  # cheap clip
         # Set-point part of the PD law per physics step, plus the terms held over the period;
         # MuJoCo subtracts Kp q + Kd q̇ of the measured state at every step.
-        ctrl = self.pid.p * q_ref + self.pid.d * qd_ref + (tau_ff + self.pid.i * self._integral)
+        ctrl = self._kp * q_ref + self._kd * qd_ref + (tau_ff + self._ki * self._integral)
         if ctrl.ndim == 1:
             ctrl = np.broadcast_to(ctrl, (self.n_substeps, self.n_dof))
         forces = self._forces
@@ -442,9 +529,15 @@ def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
 
 
 def _site_id(model: mujoco.MjModel, site: str, robot: str) -> int:
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)]
+    # MuJoCo's binding passes None on as a NULL name, and mj_name2id dereferences it (segfault).
+    if not isinstance(site, str) or not site:
+        raise InvalidParameterError(
+            f"ee_site of {robot!r} must be the name of a site (a non-empty string); got {site!r}; "
+            f"its sites are {names or 'none'}"
+        )
     sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
     if sid < 0:
-        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)]
         raise InvalidModelError(
             f"model {robot!r} has no site named {site!r}; its sites are {names or 'none'}"
         )

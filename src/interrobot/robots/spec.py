@@ -3,22 +3,63 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from numbers import Real
 
 import numpy as np
+
+from interrobot.exceptions import InvalidParameterError
+
+_GAIN_UNITS = {"p": "N·m/rad", "i": "N·m/(rad·s)", "d": "N·m·s/rad"}
 
 
 @dataclass(frozen=True)
 class PIDGains:
-    """Joint-space PID gains, the same for every joint (the paper's Table I).
+    """Joint-space PID gains: one value for every joint (the paper's Table I) or one per joint.
+
+    Each gain is a finite number >= 0, or a sequence of them (stored as a tuple); a Robot checks
+    that a sequence has one value per joint.
 
     p: Proportional gain in [N·m/rad].
     i: Integral gain in [N·m/(rad·s)].
     d: Derivative gain in [N·m·s/rad].
     """
 
-    p: float
-    i: float
-    d: float
+    p: float | tuple[float, ...]
+    i: float | tuple[float, ...]
+    d: float | tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        for name, unit in _GAIN_UNITS.items():
+            object.__setattr__(self, name, _gain(name, getattr(self, name), unit))
+
+    def per_joint(self, n: int, robot: str = "robot") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, i, d) as (n,) arrays; a sequence of another length raises InvalidParameterError."""
+        out = []
+        for name in _GAIN_UNITS:
+            g = getattr(self, name)
+            if isinstance(g, tuple) and len(g) != n:
+                raise InvalidParameterError(
+                    f"PID gain {name} of {robot!r} has {len(g)} values but the arm has {n} "
+                    "joints: give one value, or one per joint"
+                )
+            out.append(np.broadcast_to(np.asarray(g, dtype=float), (n,)).copy())
+        return out[0], out[1], out[2]
+
+
+def _gain(name: str, value, unit: str) -> float | tuple[float, ...]:
+    def ok(v) -> bool:
+        return isinstance(v, Real) and not isinstance(v, bool) and np.isfinite(v) and v >= 0
+
+    if ok(value):
+        return float(value)
+    if isinstance(value, list | tuple | np.ndarray) and np.ndim(value) == 1 and len(value) > 0:
+        items = list(value)
+        if all(ok(v) for v in items):
+            return tuple(float(v) for v in items)
+    raise InvalidParameterError(
+        f"PID gain {name} must be a finite number >= 0 [{unit}] or a sequence of them (one per "
+        f"joint); got {value!r}"
+    )
 
 
 @dataclass(frozen=True)
