@@ -15,7 +15,18 @@ from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from interrobot.exceptions import InterrobotError
+from interrobot.experiments.interrupts import (
+    TERMINATE_WAIT,
+    DaskAddress,
+    parse_dask_address,
+    signals_deferred,
+    sigterm_interrupts,
+    terminate_processes,
+    worker_init,
+)
 from interrobot.experiments.runs import RunSpec, Store, run
+
+__all__ = ["DaskAddress", "parse_dask_address", "run_grid", "stages"]
 
 Task = tuple[str, tuple]
 
@@ -116,17 +127,43 @@ def _tick(bar, task: Task) -> None:
 
 
 def _run_processes(root, tasks, workers, bar) -> None:
+    """Tasks on local spawned processes; SIGINT/SIGTERM or an error end them all within
+    seconds (see :mod:`interrobot.experiments.interrupts`)."""
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no forked MuJoCo or numba state
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(_execute, root, t): t for t in tasks}
-        for fut in as_completed(futures):
-            fut.result()  # re-raise a worker's error here
-            _tick(bar, futures[fut])
+    before = set(multiprocessing.active_children())
+    with sigterm_interrupts():
+        pool = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=ctx,
+            initializer=worker_init,
+            initargs=(os.getpid(),),
+        )
+        try:
+            futures = {pool.submit(_execute, root, t): t for t in tasks}
+            for fut in as_completed(futures):
+                fut.result()  # re-raise a worker's error here
+                _tick(bar, futures[fut])
+        except BaseException:
+            with signals_deferred():
+                # Cancel what has not started, stop without waiting, end the running workers
+                # (a half-done run writes nothing): the children this pool started.
+                pool.shutdown(wait=False, cancel_futures=True)
+                terminate_processes(set(multiprocessing.active_children()) - before)
+            raise
+        pool.shutdown(wait=True)
+
+
+# Seconds to wait for a Dask scheduler before giving up with an error naming it.
+DASK_CONNECT_TIMEOUT = 20.0
 
 
 def _run_dask(root, tasks, address, bar) -> None:
+    """Tasks on a Dask cluster (``address`` as :func:`parse_dask_address` reads it). SIGINT or
+    SIGTERM cancel every future; a local cluster's workers are ended (they also exit when this
+    process dies), a remote cluster's workers finish only the task they are running."""
+    where = parse_dask_address(address)
     try:
         from distributed import Client, LocalCluster
         from distributed import as_completed as dask_completed
@@ -135,22 +172,66 @@ def _run_dask(root, tasks, address, bar) -> None:
             "--dask needs Dask's distributed scheduler: pip install 'interrobot[dask]'"
         ) from None
 
-    cluster = None
-    if address.startswith("local"):
-        n = int(address.split(":", 1)[1]) if ":" in address else 2
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-        )
-        client = Client(cluster)
-    else:
-        client = Client(address)
-    try:
-        futures = [client.submit(_execute, root, t, pure=False) for t in tasks]
-        index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
-        for fut in dask_completed(futures):
-            fut.result()
-            _tick(bar, index[fut.key])
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    import multiprocessing
+
+    cluster = client = futures = None
+    before = set(multiprocessing.active_children())
+    with sigterm_interrupts():
+        try:
+            if where.local:
+                cluster = LocalCluster(
+                    n_workers=where.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                )
+                client = Client(cluster)
+            else:
+                try:
+                    client = Client(where.address, timeout=DASK_CONNECT_TIMEOUT)
+                except (OSError, TimeoutError) as exc:
+                    raise InterrobotError(
+                        f"could not connect to the Dask scheduler at {where.address} within "
+                        f"{DASK_CONNECT_TIMEOUT:g} s ({type(exc).__name__})"
+                    ) from None
+            futures = [client.submit(_execute, root, t, pure=False) for t in tasks]
+            index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+            for fut in dask_completed(futures):
+                fut.result()
+                _tick(bar, index[fut.key])
+        except BaseException:
+            with signals_deferred():
+                _close_dask(client, cluster, futures, before)
+            raise
+        _close_dask(client, cluster, None)
+
+
+def _close_dask(client, cluster, futures, before=None) -> None:
+    """Cancel the futures, close the client and a local cluster, every step bounded.
+
+    After an interrupt (``before``: the child processes that existed before the cluster), a
+    local cluster's worker processes are ended first: a task running there cannot be stopped
+    otherwise, and a busy worker makes the cluster's close time out. Their nannies are marked
+    as closing first, or they would start new workers.
+    """
+    import contextlib
+    import multiprocessing
+
+    if client is not None and futures:
+        with contextlib.suppress(Exception):
+            client.cancel(futures, force=True)
+    if cluster is not None and before is not None:
+        from distributed.core import Status
+
+        for nanny in list(getattr(cluster, "workers", {}).values()):
+            with contextlib.suppress(Exception):
+                nanny.status = Status.closing_gracefully  # no restart of its worker
+        terminate_processes(set(multiprocessing.active_children()) - before)
+    if client is not None:
+        with contextlib.suppress(Exception):
+            client.close(timeout=TERMINATE_WAIT)
+    if cluster is not None:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=TERMINATE_WAIT)
+        if before is not None:
+            terminate_processes(set(multiprocessing.active_children()) - before)
