@@ -434,3 +434,103 @@ def test_ee_site_none_is_refused_without_crashing():
     for site in ("", 3):
         with pytest.raises(InvalidParameterError, match="must be the name of a site"):
             Robot.from_mjcf(os.path.join(ASSETS, "arm3.xml"), ee_site=site, pid=PID)
+
+
+# ------------------------------------------------------------------ 2. overflowing scales
+
+BEYOND = "beyond what LWPR can learn (1e+100 x {s}[{j}] = 1e+100): rescale it or set {s}"
+BEYOND_X = BEYOND.replace("{s}", "norm_in")
+BEYOND_Y = BEYOND.replace("{s}", "norm_out")
+
+
+def _stream3(n: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, size=(n, 3))
+    return X, np.sin(X).sum(axis=1)
+
+
+def test_lwpr_fit_refuses_overflowing_y_and_stays_unfitted():
+    X, y = _stream3()
+    model = LWPR()
+    with pytest.raises(InvalidInputError) as exc:
+        model.fit(X, y * 1e300)
+    peak = np.abs(y * 1e300).max()
+    assert _one_line(exc) == f"y column 0 has a value of magnitude {peak:.3g}, " + BEYOND_Y.format(
+        j=0
+    )
+    assert not hasattr(model, "n_features_in_")
+
+
+def test_lwpr_refuses_overflowing_columns_everywhere():
+    X, y = _stream3()
+    model = LWPR().fit(X, y)
+    before = model.predict(X)
+    big = X.copy()
+    big[5, 2] = 3e200
+    x_msg = "X column 2 has a value of magnitude 3e+200, " + BEYOND_X.format(j=2)
+    calls = [
+        lambda: model.partial_fit(big, y),
+        lambda: model.update_one(big[5], 1.0),
+        lambda: model.partial_fit(big[5], 1.0),
+        lambda: model.predict(big),
+        lambda: model.predict(big[5]),
+        lambda: model.predict_one(big[5]),
+        lambda: model.predict_one(big[5], return_conf=True),
+    ]
+    for call in calls:
+        with pytest.raises(InvalidInputError) as exc:
+            call()
+        assert _one_line(exc) == x_msg
+    with pytest.raises(InvalidInputError) as exc:
+        model.update_one(X[0], 2e150)
+    assert _one_line(exc) == "y column 0 has a value of magnitude 2e+150, " + BEYOND_Y.format(j=0)
+    np.testing.assert_array_equal(model.predict(X), before)  # unchanged by the refused calls
+    assert model.n_data_ == len(X)
+
+
+def test_lwpr_scale_limit_follows_norm_in_and_nan_keeps_its_message():
+    X, y = _stream3()
+    model = LWPR(norm_in=[1.0, 1.0, 1e110], init_D=1.0).fit(X * [1, 1, 1e105], y)
+    model.update_one(X[0] * [1, 1, 1e105], 0.5)  # 1e105 < 1e100 x norm_in[2]
+    with pytest.raises(InvalidInputError) as exc:
+        model.update_one(np.array([np.nan, 0.0, 0.0]), 0.5)
+    assert _one_line(exc) == "X must be finite (no NaN or inf)"
+
+
+@pytest.mark.parametrize("which", ["source", "target"])
+@pytest.mark.parametrize("make", ["pa", "lpa"])
+def test_transfer_maps_refuse_overflowing_columns(which, make):
+    from interrobot.transfer.lpa import LocalProcrustes
+    from interrobot.transfer.pca_pa import PCAProcrustes
+
+    rng = np.random.default_rng(4)
+    Xs = rng.normal(size=(200, 4))
+    Xt = Xs @ rng.normal(size=(4, 3))
+    name = f"X_{which}"
+    data = {"source": Xs.copy(), "target": Xt.copy()}
+    data[which][17, 1] = 1e200
+    model = PCAProcrustes(latent_dim=2) if make == "pa" else LocalProcrustes(latent_dim=2)
+    with pytest.raises(InvalidInputError) as exc:
+        model.fit(data["source"], data["target"])
+    assert _one_line(exc) == (
+        f"{name} column 1 has a value of magnitude 1e+200 (row 17), beyond 1e+100: its squares "
+        "would overflow; rescale the column"
+    )
+    assert not hasattr(model, "n_features_source_")
+    if which == "source":
+        model.fit(Xs, Xt)
+        with pytest.raises(InvalidInputError, match="X_source column 1 has a value of magnitude"):
+            model.transform(data["source"])
+
+
+def test_transfer_result_check_names_the_column():
+    from interrobot.transfer.base import check_result
+
+    Y = np.zeros((3, 4))
+    Y[2, 3] = np.inf
+    with pytest.raises(InvalidInputError) as exc:
+        check_result(Y, "X_target")
+    assert _one_line(exc) == (
+        "the mapped X_target overflowed (non-finite) in column 3, first at row 2: the input is "
+        "too far outside the range of the training data"
+    )

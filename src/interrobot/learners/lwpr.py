@@ -39,6 +39,9 @@ __all__ = ["LWPR", "load"]
 FILE_FORMAT = F.FILE_FORMAT
 FILE_VERSION = F.FILE_VERSION
 _INITIAL_CAPACITY = 16
+# Largest |x / norm_in| and |y / norm_out| accepted: the kernels square and multiply these (sums
+# of squares, metric gradients), and at 1e154 a square overflows; realistic values are < 1e6.
+MAX_SCALE = 1e100
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
 _STATE = (
@@ -54,7 +57,7 @@ _STATE = (
     "rf_int",
 )
 # Derived per-process caches, never saved or pickled.
-_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws")
+_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2")
 _RF_ARRAYS = ("rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc", "rf_int")
 
 
@@ -176,10 +179,17 @@ class LWPR(RegressorMixin, BaseEstimator):
             # Later calls leave the finiteness check to the kernel; this one must not initialise.
             _check_finite(X2, Y2)
             self._initialize(X2.shape[1], Y2.shape[1], y_1d)
+            try:
+                self._check_scale(X2, Y2)
+            except InvalidInputError:
+                self.reset()  # as unfitted as before the call
+                raise
         elif Y2.shape[1] != self.n_outputs_:
             raise InvalidInputError(
                 f"y has {Y2.shape[1]} outputs but the model was fitted with {self.n_outputs_}"
             )
+        else:
+            self._check_scale(X2, Y2)
         self._run(X2, Y2)
         return self
 
@@ -201,6 +211,12 @@ class LWPR(RegressorMixin, BaseEstimator):
         Y2 = np.ascontiguousarray(y, dtype=np.float64).reshape(1, -1)
         if X2.shape[1] != self.n_features_in_ or Y2.shape[1] != self.n_outputs_:
             return False
+        # One dot product each (vdot: no overflow warning): |x|₂ within the smallest limit
+        # bounds every column (NaN and overflow fail it too, then the full check or the kernel
+        # names the problem).
+        x0, y0 = X2[0], Y2[0]
+        if not (np.vdot(x0, x0) <= self._lim2[0] and np.vdot(y0, y0) <= self._lim2[1]):
+            self._check_scale(X2, Y2)
         done = K.partial_fit_batch(X2, Y2, 0, *k_fit)
         if done != 1:
             self._continue(X2, Y2, done)
@@ -238,6 +254,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         X2, one = self._check_x(X)
         if not (0.0 <= cutoff < 1.0):
             raise InvalidParameterError(f"cutoff must be in [0, 1); got {cutoff!r}")
+        self._check_scale(X2, None)
         Yp = np.empty((X2.shape[0], self.n_outputs_))
         Cf = np.empty_like(Yp) if return_conf else self._no_conf
         if K.predict_batch(X2, float(cutoff), bool(return_conf), Yp, Cf, *self._k_pred):
@@ -257,6 +274,9 @@ class LWPR(RegressorMixin, BaseEstimator):
         X2 = np.ascontiguousarray(x, dtype=np.float64).reshape(1, -1)
         if X2.shape[1] != self.n_features_in_:
             return self.predict(x, return_conf=return_conf)
+        x0 = X2[0]
+        if not np.vdot(x0, x0) <= self._lim2[0]:
+            self._check_scale(X2, None)
         return_conf = bool(return_conf)
         Yp = np.empty((1, self.n_outputs_))
         Cf = np.empty_like(Yp) if return_conf else self._no_conf
@@ -469,11 +489,34 @@ class LWPR(RegressorMixin, BaseEstimator):
         self._y_1d = y_1d and n_out == 1
         self._finish_setup()
 
+    def _check_scale(self, X2: np.ndarray, Y2: np.ndarray | None) -> None:
+        """Refuse values beyond MAX_SCALE in normalised units, naming the column (NaN and inf
+        pass: the kernels report them and leave the model unchanged)."""
+        for data, norm, what in ((X2, self._s_norm_in, "X"), (Y2, self._s_norm_out, "y")):
+            if data is None or data.size == 0:
+                continue
+            with np.errstate(invalid="ignore"):
+                peak = np.abs(data).max(axis=0)
+                bad = np.flatnonzero(np.isfinite(peak) & (peak > MAX_SCALE * norm))
+            if bad.size:
+                j = int(bad[0])
+                scale = "norm_in" if what == "X" else "norm_out"
+                raise InvalidInputError(
+                    f"{what} column {j} has a value of magnitude {peak[j]:.3g}, beyond what LWPR "
+                    f"can learn ({MAX_SCALE:g} x {scale}[{j}] = {MAX_SCALE * norm[j]:.3g}): "
+                    f"rescale it or set {scale}"
+                )
+
     def _finish_setup(self) -> None:
         # Scratch memory of the kernels (they allocate nothing themselves).
         n = self.n_features_in_
         self._ws = np.zeros((K.workspace_rows(n), n))
         self._no_conf = np.empty((1, 1))
+        # Squared norms below which a single sample is certainly within MAX_SCALE per column.
+        self._lim2 = (
+            float((MAX_SCALE * self._s_norm_in.min()) ** 2),
+            float((MAX_SCALE * self._s_norm_out.min()) ** 2),
+        )
         self._bind()
 
     def _bind(self) -> None:

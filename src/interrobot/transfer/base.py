@@ -18,6 +18,9 @@ from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotF
 
 # A column whose standard deviation is below this fraction of max(1, |mean|) is treated as constant.
 CONSTANT_RTOL = 1e-10
+# Largest |value| accepted: the maps square their inputs (variances, covariances), and a square
+# overflows at 1.3e154; real robot data are below 1e4.
+MAX_MAGNITUDE = 1e100
 
 
 def check_matrix(X, name: str, n_columns: int | None = None) -> np.ndarray:
@@ -46,7 +49,28 @@ def check_matrix(X, name: str, n_columns: int | None = None) -> np.ndarray:
         raise InvalidInputError(
             f"{name} has {X.shape[1]} columns but the map was fitted on {n_columns}"
         )
+    peak = np.abs(X).max(axis=0)
+    if (peak > MAX_MAGNITUDE).any():
+        col = int(np.argmax(peak > MAX_MAGNITUDE))
+        row = int(np.argmax(np.abs(X[:, col])))
+        raise InvalidInputError(
+            f"{name} column {col} has a value of magnitude {peak[col]:.3g} (row {row}), beyond "
+            f"{MAX_MAGNITUDE:g}: its squares would overflow; rescale the column"
+        )
     return X
+
+
+def check_result(Y: np.ndarray, name: str) -> np.ndarray:
+    """``Y`` if finite, else InvalidInputError naming the first non-finite column (the input
+    was so far outside the training data that the map's arithmetic overflowed)."""
+    bad = ~np.isfinite(Y)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise InvalidInputError(
+            f"the mapped {name} overflowed (non-finite) in column {col}, first at row {row}: "
+            "the input is too far outside the range of the training data"
+        )
+    return Y
 
 
 def check_pair(X_source, X_target) -> tuple[np.ndarray, np.ndarray]:

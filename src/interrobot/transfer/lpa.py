@@ -23,6 +23,7 @@ from interrobot.transfer.base import (
     TransferMap,
     check_matrix,
     check_pair,
+    check_result,
     normalised_mse,
     normalised_squared_errors,
     resolve_latent_dim,
@@ -426,8 +427,11 @@ class LocalProcrustes(TransferMap):
         self._check_fitted()
         Xs = check_matrix(X_source, "X_source", self.n_features_source_)
         Zs = self.source_standardizer_.transform(Xs)
-        return self.target_standardizer_.inverse_transform(
-            self._mixture.predict(Zs, self.state_columns_)
+        return check_result(
+            self.target_standardizer_.inverse_transform(
+                self._mixture.predict(Zs, self.state_columns_)
+            ),
+            "X_target",
         )
 
     def cluster_responsibilities(self, X_source) -> np.ndarray:

@@ -17,6 +17,7 @@ from interrobot.transfer.base import (
     TransferMap,
     check_matrix,
     check_pair,
+    check_result,
     resolve_latent_dim,
 )
 
@@ -172,7 +173,7 @@ class PCAProcrustes(TransferMap):
         self._check_fitted()
         Xs = check_matrix(X_source, "X_source", self.n_features_source_)
         Zt = self.latent_map_.predict(self.source_standardizer_.transform(Xs))
-        return self.target_standardizer_.inverse_transform(Zt)
+        return check_result(self.target_standardizer_.inverse_transform(Zt), "X_target")
 
     def inverse_transform(self, X_target) -> np.ndarray:
         """Map target rows back to the source domain with the least-squares latent map
@@ -180,4 +181,4 @@ class PCAProcrustes(TransferMap):
         self._check_fitted()
         Xt = check_matrix(X_target, "X_target", self.n_features_target_)
         Zs = self.latent_map_.predict_inverse(self.target_standardizer_.transform(Xt))
-        return self.source_standardizer_.inverse_transform(Zs)
+        return check_result(self.source_standardizer_.inverse_transform(Zs), "X_source")
