@@ -534,3 +534,63 @@ def test_transfer_result_check_names_the_column():
         "the mapped X_target overflowed (non-finite) in column 3, first at row 2: the input is "
         "too far outside the range of the training data"
     )
+
+
+# ------------------------------------------------------------------ 5. numba's private option
+
+
+def _numba_fix() -> str:
+    import numba
+
+    return (
+        f"numba {numba.__version__}: the LWPR kernels rely on numba's private option _nrt=False "
+        "(no reference counting when arrays are passed to helpers: 2.5-7x faster, "
+        "docs/reliability.md); keep numba in the tested range of pyproject.toml or rework the "
+        "kernels so they do not need it"
+    )
+
+
+def test_numba_private_nrt_option_still_accepted_and_effective():
+    from numba import njit
+
+    from interrobot.learners import _lwpr_kernels as K
+
+    def helper(a, i):
+        return a[i]
+
+    def kernel(a):
+        s = 0.0
+        for i in range(a.shape[0]):
+            s += inner(a, i)
+        return s
+
+    try:
+        inner = njit(_nrt=False)(helper)
+        fast = njit(nogil=True, _nrt=False)(kernel)
+        assert fast(np.arange(4.0)) == 6.0
+    except Exception as exc:  # a removed option fails at compile time
+        pytest.fail(f"{_numba_fix()} ({type(exc).__name__}: {exc})")
+    ir = "".join(fast.inspect_llvm().values())
+    assert "NRT_incref" not in ir, f"{_numba_fix()}: _nrt=False no longer disables NRT"
+    # The control: with reference counting on, the same code does count (the check can fail).
+    inner = njit(helper)
+    counted = njit(kernel)
+    counted(np.arange(4.0))
+    assert "NRT_incref" in "".join(counted.inspect_llvm().values())
+    for kernel_fn in (K.partial_fit_batch, K.predict_batch):
+        assert kernel_fn.targetoptions.get("_nrt") is False, _numba_fix()
+
+
+def test_numba_within_the_tested_range():
+    import tomllib
+
+    import numba
+
+    with open(os.path.join(os.path.dirname(__file__), "..", "pyproject.toml"), "rb") as f:
+        deps = tomllib.load(f)["project"]["dependencies"]
+    spec = next(d for d in deps if d.startswith("numba"))
+    have = tuple(int(p) for p in re.findall(r"\d+", numba.__version__)[:2])
+    for op, version in re.findall(r"(>=|<)\s*([\d.]+)", spec):
+        bound = tuple(int(p) for p in version.split(".")[:2])
+        ok = have >= bound if op == ">=" else have < bound
+        assert ok, f"numba is outside {spec!r}, the tested range: {_numba_fix()}"
