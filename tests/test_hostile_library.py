@@ -594,3 +594,86 @@ def test_numba_within_the_tested_range():
         bound = tuple(int(p) for p in version.split(".")[:2])
         ok = have >= bound if op == ">=" else have < bound
         assert ok, f"numba is outside {spec!r}, the tested range: {_numba_fix()}"
+
+
+# ------------------------------------------------------------------ 4. joint velocity limits
+
+
+def _limited_xml(tmp_path, numerics: str) -> str:
+    return _xml(tmp_path, f"<custom>{numerics}</custom>")
+
+
+def test_velocity_limits_from_mjcf_and_argument(tmp_path):
+    path = _limited_xml(tmp_path, '<numeric name="velocity_limit:j2" data="2.5"/>')
+    robot = Robot.from_mjcf(path, ee_site="ee", pid=PID)
+    np.testing.assert_array_equal(robot.velocity_limits, [np.inf, 2.5])
+    robot = Robot.from_mjcf(path, ee_site="ee", pid=PID, velocity_limits=[1.0, 2.0])
+    np.testing.assert_array_equal(robot.velocity_limits, [1.0, 2.0])
+    from interrobot.robots import load_robot
+
+    np.testing.assert_array_equal(load_robot("youbot").velocity_limits, [1.5708] * 5)
+
+
+@pytest.mark.parametrize(
+    "numerics, expected",
+    [
+        ('<numeric name="velocity_limit:j9" data="1"/>',
+         "model 'arm': custom numeric 'velocity_limit:j9' names no joint of the model"),
+        ('<numeric name="velocity_limit:j1" data="-1"/>',
+         "model 'arm': custom numeric 'velocity_limit:j1' must hold one speed > 0 [rad/s]; got "
+         "[-1.0]"),
+        ('<numeric name="velocity_limit:j1" data="1 2"/>',
+         "model 'arm': custom numeric 'velocity_limit:j1' must hold one speed > 0 [rad/s]; got "
+         "[1.0, 2.0]"),
+    ],
+)
+def test_bad_velocity_limit_in_mjcf(tmp_path, numerics, expected):
+    with pytest.raises(InvalidModelError) as exc:
+        Robot.from_mjcf(_limited_xml(tmp_path, numerics), ee_site="ee", pid=PID)
+    assert _one_line(exc) == expected
+
+
+@pytest.mark.parametrize("limits", [[1.0], -1.0, "abc", float("nan")])
+def test_bad_velocity_limits_argument(tmp_path, limits):
+    with pytest.raises(InvalidParameterError, match="velocity_limits of 'arm' must be"):
+        Robot.from_mjcf(_xml(tmp_path), ee_site="ee", pid=PID, velocity_limits=limits)
+
+
+def test_fast_star_is_reported_before_the_run(two_link, two_link_star):
+    import warnings
+
+    from interrobot.exceptions import VelocityLimitError, VelocityLimitWarning
+    from interrobot.learning import learn_online
+    from interrobot.trajectories import check_speed, joint_trajectory, peak_speeds, star_path
+
+    traj = joint_trajectory(two_link, star_path(two_link_star))
+    peak, _ = peak_speeds(traj)
+    assert (peak > 0).all() and np.isclose(peak, np.abs(traj.qd).max(axis=0), rtol=0.05).all()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_speed(two_link, traj)  # no limit stated: silent
+    slow = Robot(two_link.model, ee_site="ee", pid=PID, home=two_link.home,
+                 velocity_limits=0.5 * peak.max())
+    j = int(peak.argmax())
+    with pytest.warns(VelocityLimitWarning) as record:
+        check_speed(slow, traj, what="two_link star")
+    msg = str(record[0].message)
+    assert "\n" not in msg and msg.startswith(
+        f"two_link star: the desired speed of joint j{j + 1} reaches {peak[j]:.3g} rad/s at t="
+    )
+    assert msg.endswith(f"above its velocity limit {0.5 * peak.max():.3g} rad/s")
+    with pytest.raises(VelocityLimitError) as exc:
+        learn_online(slow, traj, LWPR(), 1, strict_speed=True)  # refused before any trial
+    assert str(exc.value).startswith("robot trajectory: the desired speed of joint")
+
+
+def test_star_speed_table_flags_the_youbot_planar_stars():
+    from interrobot.scenarios import format_star_speeds, star_speeds
+
+    rows = star_speeds(["youbot"])
+    flags = {r["star"]: r["exceeds"] for r in rows}
+    assert flags == {"1": False, "2": False, "p1": True, "p2": True}
+    assert all(r["limit"] == 1.5708 for r in rows)
+    lines = format_star_speeds(rows)
+    assert lines[0].split() == ["robot", "star", "joint", "peak", "rad/s", "limit", "rad/s"]
+    assert sum(line.endswith("EXCEEDS") for line in lines) == 2

@@ -34,6 +34,14 @@ class UnreachableTargetError(InterrobotError):
     """Inverse kinematics could not reach a task-space point."""
 
 
+class VelocityLimitError(InterrobotError, ValueError):
+    """A desired trajectory asks a joint for more speed than its limit (strict checks only)."""
+
+
+class VelocityLimitWarning(UserWarning):
+    """A desired trajectory asks a joint for more speed than its limit."""
+
+
 class SimulationDivergedError(InterrobotError):
     """The physics became non-finite or MuJoCo raised a warning during a step."""
 

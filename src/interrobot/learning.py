@@ -18,6 +18,7 @@ from interrobot.exceptions import InvalidParameterError, NotFittedError
 from interrobot.trajectories import (
     JointTrajectory,
     babbling_waypoints,
+    check_speed,
     joint_trajectory,
     star_frame_to_world,
     straight_segments,
@@ -114,14 +115,18 @@ def learn_online(
     *,
     progress: Callable[[int, TrialMetrics], None] | None = None,
     keep_experience: bool = True,
+    strict_speed: bool = False,
 ) -> LearningResult:
     """Track ``traj`` ``n_trials`` times, learning the feed-forward online.
 
     A trial that diverges or whose predictions are non-finite is recorded as such in its metrics
-    and learning goes on with the next trial.
+    and learning goes on with the next trial. A trajectory faster than the robot's joint velocity
+    limits is reported first (:func:`interrobot.trajectories.check_speed`: a warning, or with
+    ``strict_speed`` an error).
     """
     if n_trials < 1:
         raise InvalidParameterError(f"n_trials must be >= 1, got {n_trials}")
+    check_speed(robot, traj, what=f"{robot.name} trajectory", strict=strict_speed)
     ff = LearnerFeedForward(learner)
     records: list[TrialRecord] = []
     xs, ys = [], []

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
+
 from interrobot.exceptions import InvalidParameterError
 from interrobot.robots import get_spec, load_robot
 from interrobot.trajectories import JointTrajectory, joint_trajectory, star_path
@@ -31,3 +33,48 @@ def star_trajectory(robot, robot_name: str, star: str) -> JointTrajectory:
     if traj.q.shape[1] != robot.n_dof:
         raise InvalidParameterError(f"robot {robot.name!r} is not the registry's {robot_name!r}")
     return traj
+
+
+def star_speeds(robot_names: list[str] | None = None) -> list[dict]:
+    """Each registry star's peak desired joint speed against the joint velocity limits.
+
+    Returns:
+        One row per (robot, star): ``robot``, ``star``, ``joint`` (the joint closest to or
+        furthest over its limit, else the fastest), ``peak`` [rad/s], ``limit`` [rad/s, inf:
+        none stated], ``exceeds`` (bool).
+    """
+    from interrobot.robots import robot_names as all_names
+    from interrobot.trajectories import peak_speeds
+
+    rows = []
+    for name in robot_names or all_names():
+        robot = load_robot(name)
+        for star in sorted(get_spec(name).stars):
+            peak, _ = peak_speeds(star_trajectory(robot, name, star))
+            ratio = peak / robot.velocity_limits
+            j = int(ratio.argmax()) if np.isfinite(robot.velocity_limits).any() else int(
+                peak.argmax()
+            )
+            rows.append(
+                dict(
+                    robot=name,
+                    star=star,
+                    joint=robot.joint_names[j],
+                    peak=float(peak[j]),
+                    limit=float(robot.velocity_limits[j]),
+                    exceeds=bool((peak > robot.velocity_limits).any()),
+                )
+            )
+    return rows
+
+
+def format_star_speeds(rows: list[dict]) -> list[str]:
+    """Lines of a table of :func:`star_speeds` rows, for ``interrobot robots``."""
+    lines = [f"{'robot':<9} {'star':<5} {'joint':<6} {'peak rad/s':>10} {'limit rad/s':>11}"]
+    for r in rows:
+        limit = "none" if not np.isfinite(r["limit"]) else f"{r['limit']:.3g}"
+        flag = "  EXCEEDS" if r["exceeds"] else ""
+        lines.append(
+            f"{r['robot']:<9} {r['star']:<5} {r['joint']:<6} {r['peak']:>10.3g} {limit:>11}{flag}"
+        )
+    return lines

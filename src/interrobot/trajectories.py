@@ -204,3 +204,51 @@ def joint_trajectory(robot, path: TaskPath, *, q0: np.ndarray | None = None) -> 
             f"{robot.joint_names[j]!r} [{robot.q_lower[j]:.3f}, {robot.q_upper[j]:.3f}] rad"
         )
     return JointTrajectory(t=path.t, q=q, qd=qd, qdd=qdd, x=path.x.copy(), spline=spline)
+
+
+def peak_speeds(traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Peak desired |q̇| per joint [rad/s] and when it occurs [s], each (n,), from the spline
+    sampled at 4x the control rate (a peak between control samples counts too)."""
+    fine = np.linspace(traj.t[0], traj.t[-1], 4 * len(traj.t))
+    speed = np.abs(traj.spline(fine, 1))
+    k = speed.argmax(axis=0)
+    return speed[k, np.arange(speed.shape[1])], fine[k]
+
+
+def check_speed(robot, traj: JointTrajectory, *, what: str = "trajectory", strict: bool = False):
+    """Report a desired trajectory that exceeds the robot's joint velocity limits, before a run.
+
+    Args:
+        robot: A :class:`~interrobot.robots.robot.Robot` (its ``velocity_limits``, inf = none).
+        traj: The desired joint trajectory.
+        what: Names the trajectory in the message, e.g. "youbot star p1".
+        strict: Raise instead of warning.
+
+    Returns:
+        (peak, limit) per joint [rad/s].
+
+    Warns:
+        VelocityLimitWarning: one line naming the joint, the peak speed, the limit and the time.
+
+    Raises:
+        VelocityLimitError: with ``strict``, instead of the warning.
+    """
+    import warnings
+
+    from interrobot.exceptions import VelocityLimitError, VelocityLimitWarning
+
+    peak, when = peak_speeds(traj)
+    limits = np.asarray(robot.velocity_limits, dtype=float)
+    over = np.flatnonzero(peak > limits)
+    if over.size:
+        j = int(over[np.argmax(peak[over] / limits[over])])
+        names = getattr(robot, "joint_names", None) or [f"#{i}" for i in range(len(peak))]
+        others = f" (and {over.size - 1} more joint(s))" if over.size > 1 else ""
+        msg = (
+            f"{what}: the desired speed of joint {names[j]} reaches {peak[j]:.3g} rad/s at "
+            f"t={when[j]:.2f} s, above its velocity limit {limits[j]:.3g} rad/s{others}"
+        )
+        if strict:
+            raise VelocityLimitError(msg)
+        warnings.warn(msg, VelocityLimitWarning, stacklevel=2)
+    return peak, limits

@@ -56,6 +56,10 @@ class Robot:
         home: Nominal posture [rad], the IK seed and posture target; ``None`` uses the middle of
             the joint ranges.
         posture_weight: Weight of the IK null-space posture term (redundant arms).
+        velocity_limits: Per-joint speed limit [rad/s], scalar or (n,), > 0 (inf: none);
+            ``None`` reads the model's ``velocity_limit:<joint>`` custom numerics (see
+            :func:`velocity_limits_of`), inf where a joint has none. Not simulated: desired
+            trajectories are checked against them (:func:`interrobot.trajectories.check_speed`).
     """
 
     def __init__(
@@ -69,6 +73,7 @@ class Robot:
         name: str = "robot",
         home: np.ndarray | None = None,
         posture_weight: float = 0.0,
+        velocity_limits: float | np.ndarray | None = None,
     ) -> None:
         self.name = name
         self.model = _copy_model(model)
@@ -83,6 +88,7 @@ class Robot:
         self.q_lower = m.jnt_range[:, 0].copy()
         self.q_upper = m.jnt_range[:, 1].copy()
         self.torque_limits = self._resolve_torque_limits(torque_limits)
+        self.velocity_limits = self._resolve_velocity_limits(velocity_limits)
         if not isinstance(pid, PIDGains):
             raise InvalidParameterError(
                 f"pid of {name!r} must be a PIDGains(p=..., i=..., d=...); got {pid!r}"
@@ -273,6 +279,24 @@ class Robot:
                 f"torque limits of {self.name!r} must be positive and finite, got {limits}"
             )
         return limits
+
+    def _resolve_velocity_limits(self, limits) -> np.ndarray:
+        n = self.n_dof
+        if limits is None:
+            return velocity_limits_of(self.model, self.name)
+        what = f"velocity_limits of {self.name!r}"
+        try:
+            v = np.asarray(limits, dtype=float)
+        except (TypeError, ValueError):
+            v = np.array(np.nan)
+        if isinstance(limits, str | bytes) or v.ndim > 1 or (v.ndim == 1 and v.shape != (n,)):
+            raise InvalidParameterError(
+                f"{what} must be a number or one per joint ({n}) [rad/s]; got {limits!r}"
+            )
+        v = np.broadcast_to(v, (n,)).copy()
+        if not (v > 0).all():  # NaN fails too; inf means no limit
+            raise InvalidParameterError(f"{what} must be > 0 [rad/s] (inf: none); got {v.tolist()}")
+        return v
 
     def _check_torque_limits(self, torque_limits) -> np.ndarray:
         n = self.n_dof
@@ -520,6 +544,41 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, n_dof={self.n_dof}, torque_limits={self.torque_limits})"
+
+
+VELOCITY_LIMIT_PREFIX = "velocity_limit:"
+
+
+def velocity_limits_of(model: mujoco.MjModel, robot: str = "robot") -> np.ndarray:
+    """Joint speed limits [rad/s] stated in an MJCF, inf where none is stated.
+
+    The convention (MuJoCo has no velocity-limit attribute): one custom numeric per limited
+    joint, ``<custom><numeric name="velocity_limit:JOINT" data="1.5708"/></custom>``.
+
+    Raises:
+        InvalidModelError: a ``velocity_limit:`` numeric names no joint, has more than one
+            value, or a value that is not > 0.
+    """
+    limits = np.full(model.njnt, np.inf)
+    for k in range(model.nnumeric):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_NUMERIC, k) or ""
+        if not name.startswith(VELOCITY_LIMIT_PREFIX):
+            continue
+        joint = name[len(VELOCITY_LIMIT_PREFIX) :]
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+        adr, size = int(model.numeric_adr[k]), int(model.numeric_size[k])
+        data = model.numeric_data[adr : adr + size]
+        if j < 0:
+            raise InvalidModelError(
+                f"model {robot!r}: custom numeric {name!r} names no joint of the model"
+            )
+        if size != 1 or not (np.isfinite(data[0]) and data[0] > 0):
+            raise InvalidModelError(
+                f"model {robot!r}: custom numeric {name!r} must hold one speed > 0 [rad/s]; got "
+                f"{data.tolist()}"
+            )
+        limits[j] = float(data[0])
+    return limits
 
 
 def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:

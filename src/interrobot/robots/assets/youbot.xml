@@ -69,6 +69,16 @@
     </body>
   </worldbody>
 
+  <!-- Joint speed limits [rad/s], checked against desired trajectories (not simulated):
+       pi/2 on every joint, the URDF's limit (robot-facts.md 1.4; convention: docs/reliability.md). -->
+  <custom>
+    <numeric name="velocity_limit:j1" data="1.5708"/>
+    <numeric name="velocity_limit:j2" data="1.5708"/>
+    <numeric name="velocity_limit:j3" data="1.5708"/>
+    <numeric name="velocity_limit:j4" data="1.5708"/>
+    <numeric name="velocity_limit:j5" data="1.5708"/>
+  </custom>
+
   <actuator>
     <motor name="m1" joint="j1"/>
     <motor name="m2" joint="j2"/>
