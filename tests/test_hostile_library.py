@@ -652,8 +652,8 @@ def test_fast_star_is_reported_before_the_run(two_link, two_link_star):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_speed(two_link, traj)  # no limit stated: silent
-    slow = Robot(two_link.model, ee_site="ee", pid=PID, home=two_link.home,
-                 velocity_limits=0.5 * peak.max())
+    model = mujoco.MjModel.from_xml_string(TWO_LINK_XML)
+    slow = Robot(model, ee_site="ee", pid=PID, home=two_link.home, velocity_limits=0.5 * peak.max())
     j = int(peak.argmax())
     with pytest.warns(VelocityLimitWarning) as record:
         check_speed(slow, traj, what="two_link star")
@@ -661,7 +661,9 @@ def test_fast_star_is_reported_before_the_run(two_link, two_link_star):
     assert "\n" not in msg and msg.startswith(
         f"two_link star: the desired speed of joint j{j + 1} reaches {peak[j]:.3g} rad/s at t="
     )
-    assert msg.endswith(f"above its velocity limit {0.5 * peak.max():.3g} rad/s")
+    more = int((peak > 0.5 * peak.max()).sum()) - 1
+    suffix = f" (and {more} more joint(s))" if more else ""
+    assert msg.endswith(f"above its velocity limit {0.5 * peak.max():.3g} rad/s{suffix}")
     with pytest.raises(VelocityLimitError) as exc:
         learn_online(slow, traj, LWPR(), 1, strict_speed=True)  # refused before any trial
     assert str(exc.value).startswith("robot trajectory: the desired speed of joint")
