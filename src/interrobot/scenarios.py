@@ -1,11 +1,10 @@
-"""Named tasks of the registry robots, turned into joint trajectories (computed once, cached)."""
+"""Named tasks of the registry robots and robot cards, turned into joint trajectories (computed
+once per process, cached by the robot's content key)."""
 
 from __future__ import annotations
 
-import functools
-
 from interrobot.exceptions import InvalidParameterError
-from interrobot.robots import get_spec, load_robot
+from interrobot.robots import get_spec, load_robot, robot_key
 from interrobot.trajectories import JointTrajectory, joint_trajectory, star_path
 
 
@@ -19,14 +18,23 @@ def star_spec(robot_name: str, star: str):
         ) from None
 
 
-@functools.lru_cache(maxsize=64)
+_TRAJECTORIES: dict[tuple[str, str], JointTrajectory] = {}
+
+
 def _cached_star_trajectory(robot_name: str, star: str) -> JointTrajectory:
-    robot = load_robot(robot_name)
-    return joint_trajectory(robot, star_path(star_spec(robot_name, star)))
+    # Keyed by content (a card's hash): an edited card gets its new trajectory.
+    key = (robot_key(robot_name), star)
+    if key not in _TRAJECTORIES:
+        if len(_TRAJECTORIES) >= 64:
+            _TRAJECTORIES.pop(next(iter(_TRAJECTORIES)))
+        robot = load_robot(robot_name)
+        _TRAJECTORIES[key] = joint_trajectory(robot, star_path(star_spec(robot_name, star)))
+    return _TRAJECTORIES[key]
 
 
 def star_trajectory(robot, robot_name: str, star: str) -> JointTrajectory:
-    """The joint trajectory of a registry robot's star (IK is solved once per process)."""
+    """The joint trajectory of a registry robot's (or a card's) star (IK solved once per
+    process)."""
     traj = _cached_star_trajectory(robot_name, str(star))
     if traj.q.shape[1] != robot.n_dof:
         raise InvalidParameterError(f"robot {robot.name!r} is not the registry's {robot_name!r}")

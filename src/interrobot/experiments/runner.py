@@ -22,10 +22,14 @@ from interrobot.experiments.store import Store
 Task = tuple[str, tuple]
 
 
-def _execute(root: str, task: Task):
-    """Run one task in a worker (module level, so it pickles)."""
+def _execute(root: str, task: Task, cards: tuple = ()):
+    """Run one task in a worker (module level, so it pickles); ``cards`` are the specs of the
+    robot cards the grid uses, shipped by content (a Dask worker need not see the files)."""
     from threadpoolctl import threadpool_limits
 
+    from interrobot.robots.card import install_cards
+
+    install_cards(cards)
     kind, args = task
     with threadpool_limits(1):  # one BLAS thread: same numbers however the work is spread
         store = Store(root)
@@ -76,6 +80,7 @@ def run_grid(
     specs = list(specs)
     store = Store(root)
     first, rest = stages(specs)
+    cards = _cards(specs)
     todo = [t for t in first + rest if not _finished(store, t)]
     bar = _bar(len(first) + len(rest), len(first) + len(rest) - len(todo), progress)
     try:
@@ -84,9 +89,9 @@ def run_grid(
             if not tasks:
                 continue
             if dask_address is not None:
-                _run_dask(root, tasks, dask_address, bar)
+                _run_dask(root, tasks, dask_address, bar, cards)
             elif workers > 1:
-                _run_processes(root, tasks, workers, bar)
+                _run_processes(root, tasks, workers, bar, cards)
             else:
                 for t in tasks:
                     _execute(root, t)
@@ -95,6 +100,15 @@ def run_grid(
         if bar is not None:
             bar.close()
     return [store.load(s) for s in specs]
+
+
+def _cards(specs: list[RunSpec]) -> tuple:
+    """The specs of every robot card in the grid (each carries its MJCF and files by content)."""
+    from interrobot.robots import get_spec
+    from interrobot.robots.card import is_card
+
+    refs = dict.fromkeys(r for s in specs for r in (s.target, s.source) if is_card(r))
+    return tuple(get_spec(r) for r in refs)
 
 
 def _finished(store: Store, task: Task) -> bool:
@@ -119,18 +133,18 @@ def _tick(bar, task: Task) -> None:
         bar.update(1)
 
 
-def _run_processes(root, tasks, workers, bar) -> None:
+def _run_processes(root, tasks, workers, bar, cards=()) -> None:
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no forked MuJoCo or numba state
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(_execute, root, t): t for t in tasks}
+        futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
         for fut in as_completed(futures):
             fut.result()  # re-raise a worker's error here
             _tick(bar, futures[fut])
 
 
-def _run_dask(root, tasks, address, bar) -> None:
+def _run_dask(root, tasks, address, bar, cards=()) -> None:
     try:
         from distributed import Client, LocalCluster
         from distributed import as_completed as dask_completed
@@ -149,7 +163,8 @@ def _run_dask(root, tasks, address, bar) -> None:
     else:
         client = Client(address)
     try:
-        futures = [client.submit(_execute, root, t, pure=False) for t in tasks]
+        shipped = client.scatter(cards, broadcast=True) if cards else ()
+        futures = [client.submit(_execute, root, t, shipped, pure=False) for t in tasks]
         index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         for fut in dask_completed(futures):
             fut.result()

@@ -19,7 +19,8 @@ from interrobot.experiments.store import Store
 from interrobot.learners import LEARNERS, make_learner, save_learner
 from interrobot.learners.base import n_receptive_fields
 from interrobot.learning import LearningResult, learn_online
-from interrobot.robots import get_spec, load_robot
+from interrobot.robots import get_spec, load_robot, robot_key
+from interrobot.robots.card import is_card
 from interrobot.scenarios import star_key, star_trajectory
 from interrobot.storage import write_json
 
@@ -33,7 +34,8 @@ __all__ = ["BASELINE", "RunSpec", "Store", "run", "scratch_spec"]
 class RunSpec:
     """What one learning run does.
 
-    target: Robot that learns.
+    target: Robot that learns: a registry name or a robot card's path (made absolute; its name
+        and content hash go into the key).
     star: Star number, "1" or "2".
     init: A registered initialisation (``interrobot.experiments.inits.INITS``).
     seed: Seed of everything random in the run (babbling lines, LPA's mixture).
@@ -61,6 +63,10 @@ class RunSpec:
     def __post_init__(self) -> None:
         # JSON gives lists back: options stay hashable pairs, in one order.
         object.__setattr__(self, "options", tuple(sorted(tuple(o) for o in self.options)))
+        for name in ("target", "source"):
+            ref = getattr(self, name)
+            if is_card(ref):  # a card is one file wherever the run is started from
+                object.__setattr__(self, name, os.path.abspath(os.fspath(ref)))
         entry = INITS.get(self.init)  # an unknown name lists the valid ones
         LEARNERS.get(self.learner)
         if self.star not in ("1", "2"):
@@ -82,9 +88,13 @@ class RunSpec:
     @property
     def key(self) -> str:
         """A readable, unique file name for the run."""
-        parts = [self.target, f"star{self.star}", self.init]
+        parts = [robot_key(self.target), f"star{self.star}", self.init]
         if INITS.get(self.init).needs_source:
-            parts += [f"from-{self.source}", f"d{self.latent_dim}", f"src{self.n_source_trials}"]
+            parts += [
+                f"from-{robot_key(self.source)}",
+                f"d{self.latent_dim}",
+                f"src{self.n_source_trials}",
+            ]
         parts += [f"{k}{v}" for k, v in self.options]
         parts += [f"n{self.n_trials}", self.learner, f"seed{self.seed}"]
         if self.planar:

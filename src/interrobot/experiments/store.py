@@ -15,7 +15,7 @@ import numpy as np
 
 from interrobot.control import TrialLog
 from interrobot.learning import BabblingData, babble, babbling_lines
-from interrobot.robots import load_robot
+from interrobot.robots import load_robot, robot_key
 from interrobot.scenarios import star_key, star_spec
 from interrobot.storage import read_json, save_npz_atomic
 
@@ -41,7 +41,8 @@ class Store:
 
     # -- babbling -------------------------------------------------------------------------
     def babbling_path(self, robot: str, seed: int, planar: bool = False) -> str:
-        return self.path("cache", f"babble_{'planar_' if planar else ''}{robot}_seed{seed}.npz")
+        name = robot_key(robot)  # a card: its name and content hash
+        return self.path("cache", f"babble_{'planar_' if planar else ''}{name}_seed{seed}.npz")
 
     def babbling(self, robot: str, seed: int, planar: bool = False) -> BabblingData:
         """Motor babbling of ``robot`` near both stars. The lines depend on the seed only, drawn

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 from interrobot.robots.robot import Robot, StepResult
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
 
@@ -13,6 +15,7 @@ __all__ = [
     "StepResult",
     "get_spec",
     "load_robot",
+    "robot_key",
     "robot_names",
 ]
 
@@ -24,13 +27,34 @@ def robot_names() -> list[str]:
     return ROBOTS.names()
 
 
-def get_spec(name: str) -> RobotSpec:
-    """The registry entry of a robot; an unknown name lists the valid ones."""
+def get_spec(name: str | os.PathLike | RobotSpec) -> RobotSpec:
+    """The spec of a robot: a registry name, or the path of a robot card (``*.toml``, see
+    :mod:`interrobot.robots.card`); an unknown name lists the valid ones."""
+    from interrobot.robots.card import is_card, load_card
     from interrobot.robots.registry import ROBOTS
 
+    if isinstance(name, RobotSpec):
+        return name
+    if is_card(name):
+        return load_card(name)
+    if name not in ROBOTS.names():
+        from interrobot.exceptions import UnknownRobotError
+
+        raise UnknownRobotError(
+            f"unknown robot {name!r}; valid robots are: {', '.join(ROBOTS.names())}, or the "
+            "path of a robot card (*.toml; 'interrobot setup ARM.xml' writes one)"
+        )
     return ROBOTS.get(name)
 
 
-def load_robot(name: str, **kwargs) -> Robot:
-    """A fresh simulated instance of a registry robot."""
+def load_robot(name: str | os.PathLike | RobotSpec, **kwargs) -> Robot:
+    """A fresh simulated instance of a registry robot or a robot card's arm."""
     return Robot.from_spec(get_spec(name), **kwargs)
+
+
+def robot_key(name: str) -> str:
+    """A robot's name in run keys and file names: a registry name, or a card's name and
+    content hash (``my_arm-0123456789``)."""
+    from interrobot.robots.card import robot_key as _key
+
+    return _key(name)

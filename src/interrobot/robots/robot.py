@@ -48,14 +48,17 @@ class Robot:
     Args:
         model: A compiled MuJoCo model (copied; the original is left untouched).
         ee_site: Name of the end-effector site.
-        pid: Joint-space PID gains (every joint).
+        pid: Joint-space PID gains (scalar: every joint; or one per joint).
         torque_limits: Per-joint torque limit [N·m], shape (n,) or scalar; ``None`` reads the
-            actuators' ``ctrlrange``.
+            model: an actuator's ``forcerange``, else its joint's ``actuatorfrcrange``, else a
+            ``<motor>``'s ``ctrlrange`` times its gear.
         control_dt: Control period [s]: the rate of feed-forward prediction and learning updates.
         name: A name for messages.
         home: Nominal posture [rad], the IK seed and posture target; ``None`` reads the model's
             ``home`` keyframe, else uses the middle of the joint ranges.
         posture_weight: Weight of the IK null-space posture term (redundant arms).
+        convert_actuators: Drive the joints of position/velocity servo actuators with torque
+            motors (otherwise such a model is refused: their ``ctrlrange`` is no torque).
     """
 
     def __init__(
@@ -69,8 +72,10 @@ class Robot:
         name: str = "robot",
         home: np.ndarray | None = None,
         posture_weight: float = 0.0,
+        convert_actuators: bool = False,
     ) -> None:
         self.name = name
+        self.convert_actuators = bool(convert_actuators)
         self.model = _copy_model(model)
         m = self.model
         self._validate_joints()
@@ -84,6 +89,8 @@ class Robot:
         self.q_upper = m.jnt_range[:, 1].copy()
         self.torque_limits = self._resolve_torque_limits(torque_limits)
         self.pid = pid
+        # A scalar gain stays a float (the paper robots' arithmetic), a per-joint one an array.
+        self._kp, self._ki, self._kd = (pid.gain(g, self.n_dof) for g in ("p", "i", "d"))
         self.physics_dt = float(m.opt.timestep)
         if control_dt <= 0 or not np.isfinite(control_dt):
             raise InvalidParameterError(
@@ -112,14 +119,19 @@ class Robot:
     @classmethod
     def from_mjcf(
         cls,
-        path: str | os.PathLike,
+        path: str | os.PathLike | mujoco.MjSpec,
         *,
         ee_site: str,
         pid: PIDGains,
         torque_limits: float | np.ndarray | None = None,
         **kwargs,
     ) -> Robot:
-        """Load a user's arm from an MJCF file, validated with clear errors."""
+        """Load a user's arm from an MJCF file (meshes are found relative to it) or a
+        ``mujoco.MjSpec``, validated with clear errors."""
+        if isinstance(path, mujoco.MjSpec):
+            return cls.from_model(
+                path, ee_site=ee_site, pid=pid, torque_limits=torque_limits, **kwargs
+            )
         path = os.fspath(path)
         if not os.path.isfile(path):
             raise InvalidModelError(f"MJCF file {path!r} does not exist")
@@ -131,12 +143,38 @@ class Robot:
         return cls(model, ee_site=ee_site, pid=pid, torque_limits=torque_limits, **kwargs)
 
     @classmethod
-    def from_spec(cls, spec: RobotSpec, **kwargs) -> Robot:
-        """Build a registry robot (see :mod:`interrobot.robots.registry`)."""
-        from importlib.resources import files
+    def from_model(
+        cls, model: mujoco.MjModel | mujoco.MjSpec, *, ee_site: str, pid: PIDGains, **kwargs
+    ) -> Robot:
+        """A Robot from a compiled ``mujoco.MjModel`` or a ``mujoco.MjSpec`` (compiled here)."""
+        if isinstance(model, mujoco.MjSpec):
+            try:
+                model = model.compile()
+            except ValueError as exc:
+                msg = " ".join(str(exc).split())
+                raise InvalidModelError(f"MjSpec could not be compiled: {msg}") from None
+        if not isinstance(model, mujoco.MjModel):
+            raise InvalidModelError(
+                f"expected a mujoco.MjModel or mujoco.MjSpec, got {type(model).__name__}"
+            )
+        return cls(model, ee_site=ee_site, pid=pid, **kwargs)
 
-        path = files("interrobot.robots") / "assets" / spec.xml
-        model = mujoco.MjModel.from_xml_path(str(path))
+    @classmethod
+    def from_spec(cls, spec: RobotSpec, **kwargs) -> Robot:
+        """Build a registry robot (see :mod:`interrobot.robots.registry`) or a card's robot
+        (:mod:`interrobot.robots.card`; its model is rebuilt from the MJCF text it carries)."""
+        if spec.mjcf_xml is not None:
+            from interrobot.robots.mjcf import load_model
+
+            model = load_model(spec.mjcf_xml, spec.mjcf_assets, source=f"MJCF {spec.xml!r}")
+            kwargs.setdefault("home", spec.home)
+            kwargs.setdefault("torque_limits", spec.torque_limits)
+            kwargs.setdefault("convert_actuators", spec.convert_actuators)
+        else:
+            from importlib.resources import files
+
+            path = files("interrobot.robots") / "assets" / spec.xml
+            model = mujoco.MjModel.from_xml_path(str(path))
         kwargs.setdefault("posture_weight", spec.posture_weight)
         return cls(
             model,
@@ -196,15 +234,14 @@ class Robot:
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
+        from interrobot.robots.mjcf import servo_actuators, torque_limits_from_model
+
         m = self.model
         if torque_limits is None:
-            if not np.all(m.actuator_ctrllimited):
-                raise InvalidModelError(
-                    f"torque limits of {self.name!r} are missing: give torque_limits or set "
-                    "ctrlrange on every actuator"
-                )
-            limits = np.max(np.abs(m.actuator_ctrlrange), axis=1)
+            limits = torque_limits_from_model(m, self.name, self.convert_actuators)
         else:
+            if servo_actuators(m) and not self.convert_actuators:
+                torque_limits_from_model(m, self.name)  # raises, naming the fix
             limits = np.broadcast_to(np.asarray(torque_limits, dtype=float), (self.n_dof,)).copy()
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
             raise InvalidModelError(
@@ -229,6 +266,7 @@ class Robot:
     def _setup_actuators(self) -> None:
         """Turn the motors into PD servos whose set-point is carried by ``ctrl``."""
         m = self.model
+        m.actuator_dyntype[:] = mujoco.mjtDyn.mjDYN_NONE  # a converted servo's filter goes too
         m.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
         m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
         m.actuator_gainprm[:, :] = 0.0
@@ -236,8 +274,8 @@ class Robot:
         m.actuator_gear[:, :] = 0.0
         m.actuator_gear[:, 0] = 1.0
         m.actuator_biasprm[:, :] = 0.0
-        m.actuator_biasprm[:, 1] = -self.pid.p
-        m.actuator_biasprm[:, 2] = -self.pid.d
+        m.actuator_biasprm[:, 1] = -self._kp
+        m.actuator_biasprm[:, 2] = -self._kd
         m.actuator_ctrllimited[:] = 0
         m.actuator_forcelimited[:] = 1
         m.actuator_forcerange[:, 0] = -self.torque_limits
@@ -297,7 +335,7 @@ class Robot:
         tau_ff = np.minimum(np.maximum(tau_ff, -self._ff_bound), self._ff_bound)  # cheap clip
         # Set-point part of the PD law per physics step, plus the terms held over the period;
         # MuJoCo subtracts Kp q + Kd q̇ of the measured state at every step.
-        ctrl = self.pid.p * q_ref + self.pid.d * qd_ref + (tau_ff + self.pid.i * self._integral)
+        ctrl = self._kp * q_ref + self._kd * qd_ref + (tau_ff + self._ki * self._integral)
         if ctrl.ndim == 1:
             ctrl = np.broadcast_to(ctrl, (self.n_substeps, self.n_dof))
         forces = self._forces

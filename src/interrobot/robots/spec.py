@@ -6,19 +6,52 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+Gain = float | tuple[float, ...]
+
 
 @dataclass(frozen=True)
 class PIDGains:
-    """Joint-space PID gains, the same for every joint (the paper's Table I).
+    """Joint-space PID gains: one value for every joint (the paper's Table I) or one per joint.
 
-    p: Proportional gain in [N·m/rad].
-    i: Integral gain in [N·m/(rad·s)].
-    d: Derivative gain in [N·m·s/rad].
+    p: Proportional gain in [N·m/rad], scalar or shape (n,).
+    i: Integral gain in [N·m/(rad·s)], scalar or shape (n,).
+    d: Derivative gain in [N·m·s/rad], scalar or shape (n,).
     """
 
-    p: float
-    i: float
-    d: float
+    p: Gain
+    i: Gain
+    d: Gain
+
+    def __post_init__(self) -> None:
+        # Per-joint gains are kept as tuples, so the spec stays hashable and prints as given.
+        for name in ("p", "i", "d"):
+            v = getattr(self, name)
+            if not np.isscalar(v):
+                object.__setattr__(self, name, tuple(float(x) for x in np.ravel(v)))
+
+    @property
+    def per_joint(self) -> bool:
+        """Whether any gain differs by joint."""
+        return any(isinstance(getattr(self, n), tuple) for n in ("p", "i", "d"))
+
+    def gain(self, name: str, n_dof: int):
+        """Gain ``name`` ("p", "i" or "d") ready for the control law: a scalar stays a Python
+        float (the paper robots' arithmetic is unchanged), a per-joint gain becomes an array of
+        shape (n_dof,).
+
+        Raises:
+            InvalidParameterError: A per-joint gain does not have n_dof entries.
+        """
+        v = getattr(self, name)
+        if not isinstance(v, tuple):
+            return float(v)
+        if len(v) != n_dof:
+            from interrobot.exceptions import InvalidParameterError
+
+            raise InvalidParameterError(
+                f"PID gain {name} has {len(v)} values but the robot has {n_dof} joints"
+            )
+        return np.array(v, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -52,10 +85,11 @@ class StarSpec:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """Everything the registry knows about a named robot.
+    """Everything the registry (or a robot card) knows about a robot.
 
-    name: Registry name (``youbot``, ``pincher``, ...).
-    xml: File name of the MJCF model inside ``interrobot/robots/assets``.
+    name: Registry name (``youbot``, ``pincher``, ...), or a card's name.
+    xml: File name of the MJCF model inside ``interrobot/robots/assets`` (registry robots), or
+        the MJCF file a card names (for messages; the model is built from ``mjcf_xml``).
     ee_site: Name of the end-effector site in the model.
     pid: PID gains of the paper's Table I.
     lwpr_init_D: LWPR ``init_D`` of Table I (scalar: r·I).
@@ -66,6 +100,13 @@ class RobotSpec:
     posture_weight: Weight of the IK posture term (used by redundant arms) [1/rad²]; 0 turns
         it off (the registry robots use 0, see docs/robots.md).
     description: One line for ``interrobot robots``.
+    mjcf_xml: A card's MJCF text (the spec carries its model to worker processes by content).
+    mjcf_assets: Files the MJCF references (meshes, textures, includes) as (name, bytes) pairs.
+    home: Home posture [rad], shape (n,); None: the MJCF's ``home`` keyframe.
+    torque_limits: Per-joint torque limits [N·m]; None: read from the MJCF's actuators.
+    convert_actuators: Drive position/velocity actuators' joints with torque motors instead.
+    card_path: The card file it was read from (absolute), else None.
+    card_hash: Content hash of the card and everything it references, part of run keys.
     """
 
     name: str
@@ -77,3 +118,11 @@ class RobotSpec:
     stars: dict[str, StarSpec] = field(default_factory=dict)
     posture_weight: float = 0.0
     description: str = ""
+    mjcf_xml: str | None = None
+    mjcf_assets: tuple[tuple[str, bytes], ...] = ()
+    home: tuple[float, ...] | None = None
+    torque_limits: tuple[float, ...] | None = None
+    convert_actuators: bool = False
+    card_path: str | None = None
+    card_hash: str | None = None
+

@@ -1,0 +1,256 @@
+"""Automatic settings for a user's arm: home, stars, PID gains, LWPR settings.
+
+Each function returns a :class:`Choice`: the value and one line saying why. ``interrobot setup``
+prints them and writes them into a robot card; a card that leaves a setting out gets the same
+choice when it is loaded (every choice is deterministic given the model).
+
+How the paper's stars sit on their arms (measured on the registry robots, ``docs/robots.md``),
+with the shoulder the anchor of the second joint and the reach the largest shoulder-to-end-effector
+distance over the joint ranges: rays 0.14-0.18 × reach; Star 1 0.5-0.6 × reach from the shoulder,
+0.2 × reach above it, in the vertical plane facing the arm; Star 2 0.55-0.7 × reach out, at
+shoulder height, off to the side, in the vertical plane through the forward direction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from interrobot.exceptions import UnreachableTargetError
+from interrobot.robots.spec import PIDGains, StarSpec
+
+#: Star placement relative to the shoulder, in units of reach (see the module docstring).
+RAY_FRACTION = 0.16
+STAR1 = (0.45, 0.0, 0.22)  # (forward, sideways, up)
+STAR2 = (0.58, 0.16, 0.0)
+#: A star point is accepted when IK reaches it with every joint at least this fraction of its
+#: range from a limit, and the Jacobian's smallest singular value at least this fraction of reach.
+MIN_MARGIN = 0.03
+MIN_SIGMA = 0.03
+#: PID: closed-loop natural frequency [rad/s] and damping ratio of each joint with its own
+#: inertia at home (the paper's gains give 14-74 rad/s on its arms); a 0.05 rad error must not
+#: saturate a joint.
+OMEGA = 25.0
+ZETA = 0.7
+SATURATION_ERROR = 0.05
+
+
+@dataclass(frozen=True)
+class Choice:
+    """An automatic setting and why it was chosen."""
+
+    value: Any
+    why: str
+
+
+def shoulder_and_reach(robot, q: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """The shoulder (anchor of the second joint, or the first of a 1-joint arm) [m] and the
+    reach: the largest shoulder-to-end-effector distance over 2000 postures (seed 0) [m]."""
+    k = mujoco.MjData(robot.model)
+    k.qpos[:] = robot.home if q is None else q
+    mujoco.mj_kinematics(robot.model, k)
+    shoulder = k.xanchor[min(1, robot.n_dof - 1)].copy()
+    rng = np.random.default_rng(0)
+    reach = max(
+        float(np.linalg.norm(robot.fk(rng.uniform(robot.q_lower, robot.q_upper)) - shoulder))
+        for _ in range(2000)
+    )
+    return shoulder, reach
+
+
+def posture_quality(robot, q: np.ndarray, reach: float) -> tuple[float, float]:
+    """(smallest singular value of the position Jacobian / reach, smallest distance of a joint
+    to its limit as a fraction of its range) at q."""
+    sigma = float(np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1]) / reach
+    span = robot.q_upper - robot.q_lower
+    margin = float(np.min(np.minimum(q - robot.q_lower, robot.q_upper - q) / span))
+    return sigma, margin
+
+
+def _frame(robot, shoulder: np.ndarray, reach: float, home: np.ndarray | None):
+    """Forward (horizontal, towards the home end effector, else +x), sideways and up axes."""
+    up = np.array([0.0, 0.0, 1.0])
+    fwd = np.array([1.0, 0.0, 0.0])
+    if home is not None:
+        d = robot.fk(home) - shoulder
+        d[2] = 0.0
+        if np.linalg.norm(d) > 0.1 * reach:
+            fwd = d / np.linalg.norm(d)
+    return fwd, np.cross(up, fwd), up
+
+
+def _point(shoulder, reach, frame, where, scale=1.0) -> np.ndarray:
+    f, s, u = frame
+    return shoulder + reach * scale * (where[0] * f + where[1] * s) + reach * where[2] * u
+
+
+def choose_home(robot, n_starts: int = 40) -> Choice:
+    """A home away from singularities and joint limits, where Star 1 will be: of the IK
+    solutions for the Star 1 centre from the middle of the ranges and ``n_starts`` postures
+    drawn with seed 0, the one with the best conditioning times joint margin."""
+    shoulder, reach = shoulder_and_reach(robot, 0.5 * (robot.q_lower + robot.q_upper))
+    target = _point(shoulder, reach, _frame(robot, shoulder, reach, None), STAR1)
+    rng = np.random.default_rng(0)
+    mid = 0.5 * (robot.q_lower + robot.q_upper)
+    half = 0.4 * (robot.q_upper - robot.q_lower)
+    starts = [mid] + [rng.uniform(mid - half, mid + half) for _ in range(n_starts)]
+    best, best_q, best_q_parts = -1.0, None, (0.0, 0.0)
+    for start in starts:
+        q, err = robot._dls(target, start, 1e-9, 100, 1e-6)
+        if err > 1e-6:
+            continue
+        sigma, margin = posture_quality(robot, q, reach)
+        score = sigma * min(margin, 0.25)
+        if score > best:
+            best, best_q, best_q_parts = score, q, (sigma, margin)
+    if best_q is None:  # the point is out of reach: take the best-conditioned drawn posture
+        for start in starts:
+            sigma, margin = posture_quality(robot, start, reach)
+            if sigma * min(margin, 0.25) > best:
+                best, best_q, best_q_parts = sigma * min(margin, 0.25), start, (sigma, margin)
+        why = "best-conditioned of the drawn postures (the Star 1 centre was out of reach)"
+    else:
+        why = (
+            f"IK solution for the Star 1 centre (best of {len(starts)} starts, seed 0), "
+            "away from singularities and joint limits"
+        )
+    sigma, margin = best_q_parts
+    return Choice(
+        np.round(best_q, 4),
+        f"{why}: Jacobian's smallest singular value {sigma:.2f} × reach, nearest joint limit "
+        f"{margin * 100:.0f}% of its range away",
+    )
+
+
+def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None) -> dict:
+    """IK along the star's path (every 4th sample, each seeded by the previous one as the joint
+    trajectory is), with margin: joint limits and singularities kept at a distance.
+
+    Returns:
+        ``{"margin": smallest joint-limit distance / range, "sigma": smallest singular value of
+        the Jacobian / reach}`` over the path.
+
+    Raises:
+        UnreachableTargetError: A point is out of reach or too close to a limit or a singularity.
+    """
+    from interrobot.trajectories import star_path
+
+    if reach is None:
+        reach = shoulder_and_reach(robot)[1]
+    path = star_path(star)
+    q = robot.home
+    worst_margin, worst_sigma = np.inf, np.inf
+    for x in path.x[::4]:
+        try:
+            q = robot.ik(x, q)
+        except UnreachableTargetError as exc:
+            raise UnreachableTargetError(f"star {key}: {exc}") from None
+        sigma, margin = posture_quality(robot, q, reach)
+        worst_margin, worst_sigma = min(worst_margin, margin), min(worst_sigma, sigma)
+    if worst_margin < MIN_MARGIN or worst_sigma < MIN_SIGMA:
+        raise UnreachableTargetError(
+            f"{robot.name}: star {key} (centre {np.round(star.center, 3).tolist()} m, ray "
+            f"{star.ray_length:.3f} m) comes within {worst_margin * 100:.1f}% of a joint limit "
+            f"and {worst_sigma:.3f} × reach of a singularity (need {MIN_MARGIN * 100:.0f}% and "
+            f"{MIN_SIGMA}): move or shrink it"
+        )
+    return {"margin": worst_margin, "sigma": worst_sigma}
+
+
+def choose_stars(robot) -> Choice:
+    """Two 7-ray stars placed on the arm as the paper's are on theirs (module docstring), each
+    moved in or out and shrunk until IK reaches every point with margin (:func:`check_star`)."""
+    from interrobot.robots.registry import plane_rotation
+
+    shoulder, reach = shoulder_and_reach(robot)
+    frame = _frame(robot, shoulder, reach, robot.home)
+    f, s, u = frame
+    planes = {"1": plane_rotation(s, u), "2": plane_rotation(f, u)}
+    stars, whys = {}, []
+    for key, where in (("1", STAR1), ("2", STAR2)):
+        found = None
+        for ray_scale in (1.0, 0.75, 0.5):
+            for scale in (1.0, 0.9, 1.1, 0.8, 1.2, 0.7):
+                c = _point(shoulder, reach, frame, where, scale)
+                star = StarSpec(
+                    center=tuple(float(v) for v in np.round(c, 4)),
+                    rotation=planes[key],
+                    ray_length=float(round(RAY_FRACTION * ray_scale * reach, 4)),
+                )
+                try:
+                    q = check_star(robot, star, key, reach)
+                except UnreachableTargetError:
+                    continue
+                found = (star, q, scale, ray_scale)
+                break
+            if found:
+                break
+        if found is None:
+            raise UnreachableTargetError(
+                f"{robot.name}: no placement of star {key} near the paper's (reach "
+                f"{reach:.3f} m) is reachable with margin; give the stars in the card"
+            )
+        star, q, scale, ray_scale = found
+        stars[key] = star
+        plane = "facing the arm" if key == "1" else "through the forward direction"
+        out = np.linalg.norm(star.center_array - shoulder) / reach
+        whys.append(
+            f"star {key}: centre {list(star.center)} m ({out:.2f} × reach from the shoulder), "
+            f"ray {star.ray_length} m ({RAY_FRACTION * ray_scale:.2f} × reach), vertical plane "
+            f"{plane}, worst joint margin {q['margin'] * 100:.0f}% of a range, worst "
+            f"conditioning {q['sigma']:.2f} × reach"
+        )
+    return Choice(stars, "; ".join(whys) + f" (reach {reach:.3f} m)")
+
+
+def mass_matrix(robot, q: np.ndarray) -> np.ndarray:
+    """Joint-space inertia matrix at q (armature included) [kg·m²], shape (n, n)."""
+    k = mujoco.MjData(robot.model)
+    k.qpos[:] = q
+    mujoco.mj_forward(robot.model, k)
+    M = np.zeros((robot.n_dof, robot.n_dof))
+    mujoco.mj_fullM(robot.model, k, M)
+    return M
+
+
+def choose_pid(robot, omega: float = OMEGA, zeta: float = ZETA) -> Choice:
+    """Per-joint gains from each joint's inertia m_j at home (the mass matrix's diagonal):
+    P = m_j ω², D = 2 ζ m_j ω less the joint's own damping, I = 1e-4 P (the paper's youbot
+    ratio); P capped so that a ``SATURATION_ERROR`` rad error stays within the torque limit."""
+    m = np.diag(mass_matrix(robot, robot.home))
+    p = m * omega**2
+    cap = robot.torque_limits / SATURATION_ERROR
+    capped = p > cap
+    p = np.minimum(p, cap)
+    w = np.sqrt(p / m)
+    d = np.maximum(2.0 * zeta * m * w - robot.model.dof_damping, 0.1 * 2.0 * zeta * m * w)
+    gains = PIDGains(
+        p=tuple(np.round(p, 4)), i=tuple(np.round(1e-4 * p, 8)), d=tuple(np.round(d, 4))
+    )
+    note = (
+        f"; P capped by the torque limit on joints {np.flatnonzero(capped).tolist()}"
+        if capped.any()
+        else ""
+    )
+    return Choice(
+        gains,
+        f"each joint's inertia at home {np.round(m, 4).tolist()} kg·m², closed-loop natural "
+        f"frequency {omega:g} rad/s, damping ratio {zeta:g}{note}",
+    )
+
+
+def choose_lwpr(n_dof: int) -> Choice:
+    """LWPR init_D scaled to the input dimension: the paper's 30 suits the youbot's 15 inputs
+    (inputs are scaled to the task's ranges, so receptive fields tile a curve whose length grows
+    with the input dimension); more inputs get proportionally wider fields. init_alpha: the
+    youbot's 0.01."""
+    d = float(round(min(30.0, 30.0 * 15.0 / (3 * n_dof)), 2))
+    return Choice(
+        (d, 0.01),
+        f"init_D {d} = 30 × 15 / {3 * n_dof} inputs (the youbot's 30 at 15 inputs, wider "
+        "fields for more inputs so the receptive-field count stays moderate); init_alpha 0.01 "
+        "(the youbot's); inputs scaled by the task's ranges (norm_in_for)",
+    )
