@@ -3,4 +3,4 @@ parser beside ``run(args) -> exit status``, its handler. A new command is a modu
 its name in :data:`COMMANDS`."""
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = ("robots", "track", "babble", "learn", "correspond", "transfer", "reproduce")
+COMMANDS = ("robots", "setup", "track", "babble", "learn", "correspond", "transfer", "reproduce")

@@ -9,7 +9,9 @@ from interrobot.exceptions import InvalidParameterError
 
 
 def add_robot(p: argparse.ArgumentParser, name: str = "robot", help: str = "robot") -> None:
-    p.add_argument(name, help=f"{help} name (see 'interrobot robots')")
+    p.add_argument(
+        name, help=f"{help}: a name (see 'interrobot robots') or a robot card (CARD.toml)"
+    )
 
 
 def add_star(p: argparse.ArgumentParser) -> None:

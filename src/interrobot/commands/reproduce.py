@@ -32,6 +32,19 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--quick", action="store_true", help="headline result only (E1, youbot)")
     p.add_argument(
+        "--target",
+        default=None,
+        metavar="CARD",
+        help="instead of the paper's experiments: the E1 grid (scratch, random, transfer-pa) "
+        "with this robot (a card path or a robot name) as target",
+    )
+    p.add_argument(
+        "--source", default="youbot", help="source robot of --target's grid (default youbot)"
+    )
+    p.add_argument(
+        "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
+    )
+    p.add_argument(
         "--seeds", type=int, default=None, help="number of seeds (default 5; 1 with --quick)"
     )
     p.add_argument(
@@ -59,7 +72,15 @@ def run(args: argparse.Namespace) -> int:
     from interrobot.experiments.store import Store
 
     check_trials(args)
-    experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
+    if args.target is not None:
+        from interrobot.experiments.own import card_experiment
+
+        if args.experiments or args.quick:
+            raise InvalidParameterError("--target runs its own grid: give no experiments/--quick")
+        stars = (args.star,) if args.star else ("1", "2")
+        experiments = [card_experiment(args.target, args.source, stars=stars)]
+    else:
+        experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
     n_seeds = args.seeds if args.seeds is not None else (1 if args.quick else 5)
     if n_seeds < 1:
         raise InvalidParameterError(f"--seeds must be >= 1, got {n_seeds}")

@@ -31,8 +31,8 @@ def add_parser(sub) -> None:
             "Fig. 6b)."
         ),
     )
-    p.add_argument("--source", required=True, help="source robot")
-    p.add_argument("--target", required=True, help="target robot")
+    p.add_argument("--source", required=True, help="source robot (a name or a CARD.toml)")
+    p.add_argument("--target", required=True, help="target robot (a name or a CARD.toml)")
     add_star(p)
     p.add_argument(
         "--map",

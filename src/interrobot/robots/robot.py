@@ -281,6 +281,13 @@ class Robot:
         m.actuator_forcerange[:, 0] = -self.torque_limits
         m.actuator_forcerange[:, 1] = self.torque_limits
 
+    def set_gains(self, pid: PIDGains) -> None:
+        """Use new PID gains from the next step on (automatic set-up tries several)."""
+        self.pid = pid
+        self._kp, self._ki, self._kd = (pid.gain(g, self.n_dof) for g in ("p", "i", "d"))
+        self.model.actuator_biasprm[:, 1] = -self._kp
+        self.model.actuator_biasprm[:, 2] = -self._kd
+
     # ------------------------------------------------------------------ simulation
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Put the simulation at joint state (q, q̇) with time 0 and a cleared PID integral."""
