@@ -1,6 +1,10 @@
 """Real-time factor of the online learning loop (LWPR) against the PID-only loop, in one run.
 
-    python benchmarks/learning_bench.py [--robot youbot] [--star 2] [--trials 30]
+    python benchmarks/learning_bench.py [--robot youbot [CARD.toml ...]] [--star 2] [--trials 30]
+    python benchmarks/learning_bench.py --test-arms --star 1 --trials 20   # youbot, arm6, arm7
+
+``--robot`` takes registry names and robot cards; ``--test-arms`` adds the test suite's 6-DoF and
+7-DoF arms (tests/assets/arm6.toml, arm7.toml) after the youbot, measured in the same run.
 
 Target (issue 4): the youbot learning from scratch over 30 trials at >= 50x real time
 (simulated seconds per wall-clock second). The PID-only loop is timed in the same process, on the
@@ -11,6 +15,7 @@ the machine is noisy, ratios measured in one run are what to compare.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -24,15 +29,24 @@ from interrobot.scenarios import star_trajectory
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="youbot")
+    parser.add_argument("--robot", nargs="+", default=["youbot"], help="names or robot cards")
+    parser.add_argument("--test-arms", action="store_true", help="also the test arms arm6, arm7")
     parser.add_argument("--star", default="2")
     parser.add_argument("--trials", type=int, default=30)
     parser.add_argument("--learner", default="lwpr", choices=["lwpr", "rff"])
     args = parser.parse_args()
+    robots = list(args.robot)
+    if args.test_arms:
+        assets = os.path.join(os.path.dirname(__file__), "..", "tests", "assets")
+        robots += [os.path.join(assets, f"arm{n}.toml") for n in (6, 7)]
+    for name in robots:
+        bench(name, args)
 
-    robot = load_robot(args.robot)
-    traj = star_trajectory(robot, args.robot, args.star)
-    learner = make_learner(args.robot, traj, args.learner)
+
+def bench(name: str, args) -> None:
+    robot = load_robot(name)
+    traj = star_trajectory(robot, name, args.star)
+    learner = make_learner(name, traj, args.learner)
     ff = LearnerFeedForward(learner)
     run_trial(robot, traj)  # warm-up of the PID loop; the learner's kernels load from cache
     learn_times, pid_times, errors = [], [], []
@@ -48,7 +62,11 @@ def main() -> None:
     sim = traj.duration * args.trials
     learn_rt = sim / sum(learn_times)
     pid_rt = sim / sum(pid_times)
-    print(f"{args.robot} star {args.star}, {args.learner}, {args.trials} trials from scratch")
+    label = robot.name if name.endswith(".toml") else name
+    print(
+        f"{label} ({robot.n_dof} DoF) star {args.star}, {args.learner}, {args.trials} trials "
+        "from scratch"
+    )
     print(f"  learning loop: {learn_rt:.0f}x real time (target >= 50x)")
     print(f"  PID-only loop: {pid_rt:.0f}x real time (same run, interleaved)")
     print(f"  ratio learning / PID-only speed: {learn_rt / pid_rt:.2f}")
