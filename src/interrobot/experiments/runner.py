@@ -33,10 +33,14 @@ __all__ = ["DaskAddress", "parse_dask_address", "run_grid", "stages"]
 Task = tuple[str, tuple]
 
 
-def _execute(root: str, task: Task):
-    """Run one task in a worker (module level, so it pickles)."""
+def _execute(root: str, task: Task, cards: tuple = ()):
+    """Run one task in a worker (module level, so it pickles); ``cards`` are the specs of the
+    robot cards the grid uses, shipped by content (a Dask worker need not see the files)."""
     from threadpoolctl import threadpool_limits
 
+    from interrobot.robots.card import install_cards
+
+    install_cards(cards)
     kind, args = task
     with threadpool_limits(1):  # one BLAS thread: same numbers however the work is spread
         store = Store(root)
@@ -87,6 +91,7 @@ def run_grid(
     specs = list(specs)
     store = Store(root)
     first, rest = stages(specs)
+    cards = _cards(specs)
     todo = [t for t in first + rest if not _finished(store, t)]
     bar = _bar(len(first) + len(rest), len(first) + len(rest) - len(todo), progress)
     try:
@@ -95,9 +100,9 @@ def run_grid(
             if not tasks:
                 continue
             if dask_address is not None:
-                _run_dask(root, tasks, dask_address, bar)
+                _run_dask(root, tasks, dask_address, bar, cards)
             elif workers > 1:
-                _run_processes(root, tasks, workers, bar)
+                _run_processes(root, tasks, workers, bar, cards)
             else:
                 for t in tasks:
                     _execute(root, t)
@@ -106,6 +111,15 @@ def run_grid(
         if bar is not None:
             bar.close()
     return [store.load(s) for s in specs]
+
+
+def _cards(specs: list[RunSpec]) -> tuple:
+    """The specs of every robot card in the grid (each carries its MJCF and files by content)."""
+    from interrobot.robots import get_spec
+    from interrobot.robots.card import is_card
+
+    refs = dict.fromkeys(r for s in specs for r in (s.target, s.source) if is_card(r))
+    return tuple(get_spec(r) for r in refs)
 
 
 def _finished(store: Store, task: Task) -> bool:
@@ -130,7 +144,7 @@ def _tick(bar, task: Task) -> None:
         bar.update(1)
 
 
-def _run_processes(root, tasks, workers, bar) -> None:
+def _run_processes(root, tasks, workers, bar, cards=()) -> None:
     """Tasks on local spawned processes; SIGINT/SIGTERM or an error end them all within
     seconds (see :mod:`interrobot.experiments.interrupts`)."""
     import multiprocessing
@@ -145,7 +159,7 @@ def _run_processes(root, tasks, workers, bar) -> None:
             initargs=(os.getpid(),),
         )
         try:
-            futures = {pool.submit(_execute, root, t): t for t in tasks}
+            futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
             for fut in as_completed(futures):
                 fut.result()  # re-raise a worker's error here
                 _tick(bar, futures[fut])
@@ -163,7 +177,7 @@ def _run_processes(root, tasks, workers, bar) -> None:
 DASK_CONNECT_TIMEOUT = 20.0
 
 
-def _run_dask(root, tasks, address, bar) -> None:
+def _run_dask(root, tasks, address, bar, cards=()) -> None:
     """Tasks on a Dask cluster (``address`` as :func:`parse_dask_address` reads it). SIGINT or
     SIGTERM cancel every future; a local cluster's workers are ended (they also exit when this
     process dies), a remote cluster's workers finish only the task they are running."""
@@ -198,7 +212,8 @@ def _run_dask(root, tasks, address, bar) -> None:
                         f"could not connect to the Dask scheduler at {where.address} within "
                         f"{DASK_CONNECT_TIMEOUT:g} s ({type(exc).__name__})"
                     ) from None
-            futures = [client.submit(_execute, root, t, pure=False) for t in tasks]
+            shipped = client.scatter(cards, broadcast=True) if cards else ()
+            futures = [client.submit(_execute, root, t, shipped, pure=False) for t in tasks]
             index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
             for fut in dask_completed(futures):
                 fut.result()

@@ -48,9 +48,10 @@ class Robot:
     Args:
         model: A compiled MuJoCo model (copied; the original is left untouched).
         ee_site: Name of the end-effector site.
-        pid: Joint-space PID gains (every joint).
+        pid: Joint-space PID gains (scalar: every joint; or one per joint).
         torque_limits: Per-joint torque limit [N·m], shape (n,) or scalar; ``None`` reads the
-            actuators' ``ctrlrange``.
+            model: an actuator's ``forcerange``, else its joint's ``actuatorfrcrange``, else a
+            ``<motor>``'s ``ctrlrange`` times its gear.
         control_dt: Control period [s]: the rate of feed-forward prediction and learning updates.
         name: A name for messages.
         home: Nominal posture [rad], the IK seed and posture target; ``None`` reads the model's
@@ -60,6 +61,8 @@ class Robot:
             ``None`` reads the model's ``velocity_limit:<joint>`` custom numerics (see
             :func:`velocity_limits_of`), inf where a joint has none. Not simulated: desired
             trajectories are checked against them (:func:`interrobot.trajectories.check_speed`).
+        convert_actuators: Drive the joints of position/velocity servo actuators with torque
+            motors (otherwise such a model is refused: their ``ctrlrange`` is no torque).
     """
 
     def __init__(
@@ -74,8 +77,10 @@ class Robot:
         home: np.ndarray | None = None,
         posture_weight: float = 0.0,
         velocity_limits: float | np.ndarray | None = None,
+        convert_actuators: bool = False,
     ) -> None:
         self.name = name
+        self.convert_actuators = bool(convert_actuators)
         self.model = _copy_model(model)
         m = self.model
         self._validate_joints()
@@ -94,12 +99,8 @@ class Robot:
                 f"pid of {name!r} must be a PIDGains(p=..., i=..., d=...); got {pid!r}"
             )
         self.pid = pid
-        # Scalars stay scalars (the hot loop multiplies by them); sequences become (n,) arrays.
-        arrays = pid.per_joint(self.n_dof, name)
-        self._kp, self._ki, self._kd = (
-            g if isinstance(g, float) else a
-            for g, a in zip((pid.p, pid.i, pid.d), arrays, strict=True)
-        )
+        # A scalar gain stays a float (the paper robots' arithmetic), a per-joint one an array.
+        self._kp, self._ki, self._kd = (pid.gain(g, self.n_dof) for g in ("p", "i", "d"))
         self.physics_dt = float(m.opt.timestep)
         if control_dt <= 0 or not np.isfinite(control_dt):
             raise InvalidParameterError(
@@ -128,14 +129,19 @@ class Robot:
     @classmethod
     def from_mjcf(
         cls,
-        path: str | os.PathLike,
+        path: str | os.PathLike | mujoco.MjSpec,
         *,
         ee_site: str,
         pid: PIDGains,
         torque_limits: float | np.ndarray | None = None,
         **kwargs,
     ) -> Robot:
-        """Load a user's arm from an MJCF file, validated with clear errors."""
+        """Load a user's arm from an MJCF file (meshes are found relative to it) or a
+        ``mujoco.MjSpec``, validated with clear errors."""
+        if isinstance(path, mujoco.MjSpec):
+            return cls.from_model(
+                path, ee_site=ee_site, pid=pid, torque_limits=torque_limits, **kwargs
+            )
         try:
             path = os.fspath(path)
         except TypeError:
@@ -152,12 +158,38 @@ class Robot:
         return cls(model, ee_site=ee_site, pid=pid, torque_limits=torque_limits, **kwargs)
 
     @classmethod
-    def from_spec(cls, spec: RobotSpec, **kwargs) -> Robot:
-        """Build a registry robot (see :mod:`interrobot.robots.registry`)."""
-        from importlib.resources import files
+    def from_model(
+        cls, model: mujoco.MjModel | mujoco.MjSpec, *, ee_site: str, pid: PIDGains, **kwargs
+    ) -> Robot:
+        """A Robot from a compiled ``mujoco.MjModel`` or a ``mujoco.MjSpec`` (compiled here)."""
+        if isinstance(model, mujoco.MjSpec):
+            try:
+                model = model.compile()
+            except ValueError as exc:
+                msg = " ".join(str(exc).split())
+                raise InvalidModelError(f"MjSpec could not be compiled: {msg}") from None
+        if not isinstance(model, mujoco.MjModel):
+            raise InvalidModelError(
+                f"expected a mujoco.MjModel or mujoco.MjSpec, got {type(model).__name__}"
+            )
+        return cls(model, ee_site=ee_site, pid=pid, **kwargs)
 
-        path = files("interrobot.robots") / "assets" / spec.xml
-        model = mujoco.MjModel.from_xml_path(str(path))
+    @classmethod
+    def from_spec(cls, spec: RobotSpec, **kwargs) -> Robot:
+        """Build a registry robot (see :mod:`interrobot.robots.registry`) or a card's robot
+        (:mod:`interrobot.robots.card`; its model is rebuilt from the MJCF text it carries)."""
+        if spec.mjcf_xml is not None:
+            from interrobot.robots.mjcf import load_model
+
+            model = load_model(spec.mjcf_xml, spec.mjcf_assets, source=f"MJCF {spec.xml!r}")
+            kwargs.setdefault("home", spec.home)
+            kwargs.setdefault("torque_limits", spec.torque_limits)
+            kwargs.setdefault("convert_actuators", spec.convert_actuators)
+        else:
+            from importlib.resources import files
+
+            path = files("interrobot.robots") / "assets" / spec.xml
+            model = mujoco.MjModel.from_xml_path(str(path))
         kwargs.setdefault("posture_weight", spec.posture_weight)
         return cls(
             model,
@@ -263,15 +295,14 @@ class Robot:
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
+        from interrobot.robots.mjcf import servo_actuators, torque_limits_from_model
+
         m = self.model
         if torque_limits is None:
-            if not np.all(m.actuator_ctrllimited):
-                raise InvalidModelError(
-                    f"torque limits of {self.name!r} are missing: give torque_limits or set "
-                    "ctrlrange on every actuator"
-                )
-            limits = np.max(np.abs(m.actuator_ctrlrange), axis=1)
+            limits = torque_limits_from_model(m, self.name, self.convert_actuators)
         else:
+            if servo_actuators(m) and not self.convert_actuators:
+                torque_limits_from_model(m, self.name)  # raises, naming the fix
             return self._check_torque_limits(torque_limits)
         if not np.all(np.isfinite(limits)) or np.any(limits <= 0):
             raise InvalidModelError(
@@ -340,6 +371,7 @@ class Robot:
     def _setup_actuators(self) -> None:
         """Turn the motors into PD servos whose set-point is carried by ``ctrl``."""
         m = self.model
+        m.actuator_dyntype[:] = mujoco.mjtDyn.mjDYN_NONE  # a converted servo's filter goes too
         m.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
         m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
         m.actuator_gainprm[:, :] = 0.0
@@ -353,6 +385,13 @@ class Robot:
         m.actuator_forcelimited[:] = 1
         m.actuator_forcerange[:, 0] = -self.torque_limits
         m.actuator_forcerange[:, 1] = self.torque_limits
+
+    def set_gains(self, pid: PIDGains) -> None:
+        """Use new PID gains from the next step on (automatic set-up tries several)."""
+        self.pid = pid
+        self._kp, self._ki, self._kd = (pid.gain(g, self.n_dof) for g in ("p", "i", "d"))
+        self.model.actuator_biasprm[:, 1] = -self._kp
+        self.model.actuator_biasprm[:, 2] = -self._kd
 
     # ------------------------------------------------------------------ simulation
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
