@@ -49,6 +49,28 @@ class Prepared:
 
 
 @dataclass(frozen=True)
+class TransferSettings:
+    """What a transfer initialisation transfers, beyond the paper's "every source trial, mapped
+    by one map, at full strength" (issue 15's methods).
+
+    map: The registered transfer map.
+    last: Transfer only the source's last ``last`` of its ``n_source_trials`` scratch trials
+        (selection by tracking quality: the late trials track best); None: all of them.
+    strength: Prior strength in (0, 1]: after pre-training, the learner's accumulated
+        statistics are discounted by it (``LWPR.discount``), so the transferred samples count as
+        that fraction of the target's own
+        (:func:`interrobot.transfer.methods.pretrain_with_strength`).
+    extra_sources: More source robots whose mapped experience joins the run's source's
+        (multi-source transfer; a source equal to the target is skipped).
+    """
+
+    map: str
+    last: int | None = None
+    strength: float = 1.0
+    extra_sources: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Initialisation:
     """A registered initialisation.
 
@@ -60,6 +82,7 @@ class Initialisation:
     seeded: Whether runs differ by seed (``scratch`` is deterministic: one run serves all).
     map: The transfer map it uses (``transfer-<map>``), else None.
     description: One line for ``--help``.
+    transfer: What a transfer initialisation transfers (None: the paper's, with ``map``).
     """
 
     prepare: Callable[[Store, RunSpec, Any], Prepared]
@@ -69,6 +92,10 @@ class Initialisation:
     seeded: bool = True
     map: str | None = None
     description: str = ""
+    transfer: TransferSettings | None = None
+
+    def settings(self) -> TransferSettings:
+        return self.transfer if self.transfer is not None else TransferSettings(self.map)
 
 
 def _scratch(store: Store, spec: RunSpec, learner) -> Prepared:
@@ -82,8 +109,14 @@ def _random(store: Store, spec: RunSpec, learner) -> Prepared:
 
 
 def _transfer(store: Store, spec: RunSpec, learner) -> Prepared:
+    from interrobot.transfer.methods import pretrain_with_strength
+
     X, tau, stats = transferred_samples(store, spec)
-    pretrain(learner, X, tau)
+    strength = INITS.get(spec.init).settings().strength
+    if strength == 1.0:
+        pretrain(learner, X, tau)  # the paper's: one pass, in order
+    else:
+        stats.update(pretrain_with_strength(learner, X, tau, strength))
     return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
 
 
@@ -128,24 +161,69 @@ def make_map(spec: RunSpec):
     """A fresh, unfitted instance of the map of a transfer run."""
     from interrobot.transfer import MAPS
 
-    return MAPS.get(INITS.get(spec.init).map).factory(spec.latent_dim, spec.seed)
+    return MAPS.get(INITS.get(spec.init).settings().map).factory(spec.latent_dim, spec.seed)
+
+
+def sources_of(spec: RunSpec) -> list[str]:
+    """Every source robot a run transfers from: its source, then any extra sources."""
+    extra = INITS.get(spec.init).settings().extra_sources
+    return list(dict.fromkeys(s for s in (spec.source, *extra) if s != spec.target))
+
+
+def source_scratch_of(spec: RunSpec, source: str) -> RunSpec:
+    """The scratch run of ``source`` whose experience the run maps (enough trials)."""
+    from interrobot.experiments.runs import scratch_spec
+
+    return scratch_spec(source, spec, max(spec.n_trials, spec.n_source_trials))
 
 
 def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.ndarray, dict]:
-    """The source's scratch experience mapped into the target's domain, and the map's stats."""
+    """The sources' scratch experience mapped into the target's domain, and the maps' stats.
+
+    For each source: its first ``n_source_trials`` scratch trials (or the last ``last`` of them),
+    mapped by the run's map fitted on that source's correspondences with the target. Several
+    sources are interleaved one trial at a time. The stats are those of the run's own source
+    (the first), plus ``sources`` and per-source held-out errors when there are more.
+    """
+    from interrobot.transfer.methods import combine_sources
+
+    parts, per_source = [], {}
+    for source in sources_of(spec):
+        X, tau, stats = _mapped_experience(store, spec, source)
+        parts.append((X, tau))
+        per_source[source] = stats
+    first = per_source[spec.source]
+    stats = dict(first)
+    if len(parts) > 1:
+        per_trial = first["n_transferred"] // first["n_source_trials_used"]
+        X, tau = combine_sources(parts, block=per_trial)
+        stats["sources"] = list(per_source)
+        stats["map_heldout_nmse_by_source"] = {
+            k: v["map_heldout_nmse"] for k, v in per_source.items()
+        }
+        stats["n_transferred"] = int(len(X))
+    else:
+        X, tau = parts[0]
+    stats.pop("n_source_trials_used")
+    return X, tau, stats
+
+
+def _mapped_experience(store: Store, spec: RunSpec, source: str):
     from interrobot.robots import load_robot
     from interrobot.transfer.base import resolve_latent_dim
 
-    # Check d against both domains (4·DoF columns each) before any robot is simulated.
-    resolve_latent_dim(
-        spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof
-    )
-    source_scratch = spec.source_scratch()
-    Xs_exp, tau_s = store.experience(source_scratch)
-    per_trial = len(Xs_exp) // source_scratch.n_trials
-    m = per_trial * spec.n_source_trials
-    experience = np.hstack([Xs_exp[:m], tau_s[:m]])
-    bs = store.babbling(spec.source, spec.seed, spec.planar)
+    settings = INITS.get(spec.init).settings()
+    if settings.map in ("pa", "lpa"):  # d is checked against both domains (4·DoF columns each)
+        resolve_latent_dim(
+            spec.latent_dim, 4 * load_robot(source).n_dof, 4 * load_robot(spec.target).n_dof
+        )
+    src_scratch = source_scratch_of(spec, source)
+    Xs_exp, tau_s = store.experience(src_scratch)
+    per_trial = len(Xs_exp) // src_scratch.n_trials
+    first = 0 if settings.last is None else max(0, spec.n_source_trials - settings.last)
+    rows = slice(per_trial * first, per_trial * spec.n_source_trials)
+    experience = np.hstack([Xs_exp[rows], tau_s[rows]])
+    bs = store.babbling(source, spec.seed, spec.planar)
     bt = store.babbling(spec.target, spec.seed, spec.planar)
     Xs, Xt = bs.full(), bt.full()
     heldout = heldout_map_error(spec, Xs, Xt, bt.session)
@@ -154,9 +232,10 @@ def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.nda
     n_tgt = Xt.shape[1] // 4  # x = (q, q̇, q̈, τ)
     stats = {
         "map_heldout_nmse": heldout,
-        "n_transferred": int(m),
+        "n_transferred": int(len(experience)),
         "n_correspondences": len(Xs),
         "source_dof": Xs.shape[1] // 4,
+        "n_source_trials_used": spec.n_source_trials - first,
     }
     if hasattr(fmap, "n_clusters_"):
         stats["lpa_n_clusters"] = int(fmap.n_clusters_)
@@ -180,3 +259,30 @@ def heldout_map_error(spec: RunSpec, Xs: np.ndarray, Xt: np.ndarray, session: np
     test = heldout_split(session)
     fmap = make_map(spec).fit(Xs[~test], Xt[~test])
     return float(np.mean(normalised_mse(Xt[test], fmap.transform(Xs[test]))))
+
+
+def _method(name: str, label: str, description: str, **settings) -> None:
+    """Register a transfer method beyond the paper (issue 15) as an initialisation."""
+    INITS.add(
+        name,
+        Initialisation(
+            _transfer,
+            label,
+            needs_source=True,
+            needs=(TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH),
+            description=description,
+            transfer=TransferSettings(**settings),
+        ),
+    )
+
+
+# Candidates of experiment E6; their settings are compared on seeds 0-4 only
+# (scripts/select_transfer.py) and the chosen ones reported on seeds 5-9.
+_method("transfer-ridge-last5", "ridge, last 5", "ridge map, the source's last 5 trials only",
+        map="ridge", last=5)  # fmt: skip
+_method("transfer-ridge-s0.3", "ridge, strength 0.3", "ridge map, prior discounted to 0.3",
+        map="ridge", strength=0.3)  # fmt: skip
+_method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discounted to 0.3",
+        map="pa", strength=0.3)  # fmt: skip
+_method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",
+        map="ridge", extra_sources=("arm3",))  # fmt: skip

@@ -15,7 +15,14 @@ from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from interrobot.exceptions import InterrobotError
-from interrobot.experiments.inits import INITS, SOURCE_BABBLING, SOURCE_SCRATCH, TARGET_BABBLING
+from interrobot.experiments.inits import (
+    INITS,
+    SOURCE_BABBLING,
+    SOURCE_SCRATCH,
+    TARGET_BABBLING,
+    source_scratch_of,
+    sources_of,
+)
 from interrobot.experiments.interrupts import (
     TERMINATE_WAIT,
     DaskAddress,
@@ -59,10 +66,11 @@ def stages(specs: Iterable[RunSpec]) -> tuple[list[Task], list[Task]]:
         needs = INITS.get(s.init).needs
         if TARGET_BABBLING in needs:
             first[("babble", (s.target, s.seed, s.planar))] = None
-        if SOURCE_BABBLING in needs:
-            first[("babble", (s.source, s.seed, s.planar))] = None
-        if SOURCE_SCRATCH in needs:
-            first[("run", (s.source_scratch(),))] = None
+        for source in sources_of(s) if s.source is not None else ():
+            if SOURCE_BABBLING in needs:
+                first[("babble", (source, s.seed, s.planar))] = None
+            if SOURCE_SCRATCH in needs:
+                first[("run", (source_scratch_of(s, source),))] = None
         # Every run needs its scratch baseline (the convergence threshold).
         first[("run", (s.scratch(),))] = None
     rest = [("run", (s,)) for s in specs if s.init != BASELINE]

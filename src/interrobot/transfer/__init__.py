@@ -6,6 +6,7 @@ initialisation ``transfer-<name>`` of every command and experiment.
 
 from interrobot.transfer.base import MAPS, MapEntry, TransferMap, normalised_mse
 from interrobot.transfer.lpa import LocalProcrustes
+from interrobot.transfer.maps import GroupwiseProcrustes, OrthogonalProcrustes, RidgeMap
 from interrobot.transfer.pca_pa import PCAProcrustes
 
 MAPS.add(
@@ -23,7 +24,35 @@ MAPS.add(
     ),
 )
 
+# Beyond the paper (issue 15): α = 0.1 had the lowest held-out correspondence error of the ridge
+# maps on seeds 0-4 (docs/transfer.md); it needs no latent dimension (d is ignored).
+MAPS.add(
+    "ridge",
+    MapEntry(
+        lambda d, seed: RidgeMap(alpha=0.1), "ridge", "ridge regression, row to row (no d)"
+    ),
+)
+MAPS.add(
+    "opa",
+    MapEntry(
+        lambda d, seed: OrthogonalProcrustes(latent_dim=d),
+        "OPA",
+        "PCA + orthogonal Procrustes (rotation and scale in the latent space)",
+    ),
+)
+MAPS.add(
+    "grouped",
+    MapEntry(
+        lambda d, seed: GroupwiseProcrustes(),
+        "grouped-PA",
+        "one PCA + PA per variable group q, q̇, q̈, τ",
+    ),
+)
+
 __all__ = [
+    "GroupwiseProcrustes",
+    "OrthogonalProcrustes",
+    "RidgeMap",
     "MAPS",
     "LocalProcrustes",
     "MapEntry",

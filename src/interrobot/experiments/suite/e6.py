@@ -1,0 +1,252 @@
+"""E6: transfer methods beyond the paper against the paper's transfer, judged by the
+threshold-free measures of docs/protocol.md (time to accuracy, excess error) and the robust
+convergence rule beside the strict one. E6 runs on E1's pairs (youbot ↔ pincher, d = 16), E6b on
+E2's (youbot ↔ arm3, d = 7). The methods' settings were chosen on seeds 0-4
+(scripts/select_transfer.py); the report's numbers are meant for seeds 5-9."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from interrobot.experiments.claims import claim
+from interrobot.experiments.groups import find_group
+from interrobot.experiments.metrics import (
+    REPORTED_LEVELS,
+    excess_error_saving,
+    level_grid,
+    time_to_accuracy,
+    time_to_accuracy_ratio,
+    training_time_saving,
+)
+from interrobot.experiments.registry import EXPERIMENTS, Experiment
+
+#: The issue's goal: time ratio, excess-error and robust-time savings, trial-30 tolerance.
+GOAL = {"ratio": 0.5, "excess": 0.5, "robust": 0.5, "final": 1.05}
+
+
+def _source(exp: Experiment, target: str) -> str:
+    return next(s for s, t in exp.pairs if t == target)
+
+
+def _cells(groups, exp: Experiment, target: str, init: str):
+    """(the init's cells, scratch cells) over the experiment's stars, or None."""
+    transfer = init.startswith("transfer")
+    cells = [
+        find_group(groups, target, s, init, exp.planar,
+                   _source(exp, target) if transfer else None,
+                   exp.latent_dims[0] if transfer else None)
+        for s in exp.stars
+    ]  # fmt: skip
+    scratch = [find_group(groups, target, s, "scratch", exp.planar) for s in exp.stars]
+    if any(c is None for c in cells + scratch):
+        return None
+    return cells, scratch
+
+
+def summary(groups, exp: Experiment, target: str, init: str) -> dict | None:
+    """Per seed: time-to-accuracy ratios at the reported levels, excess-error saving, strict and
+    robust training-time savings, and each star's trial-30 error over scratch's."""
+    found = _cells(groups, exp, target, init)
+    if found is None:
+        return None
+    cells, scratch = found
+    s_err = [g.errors[0] for g in scratch]
+    T, B = cells[0].trial_length, cells[0].babbling_time
+    rows = []
+    for i in range(len(cells[0].records)):
+        e = [g.errors[i] for g in cells]
+        rows.append(
+            {
+                "ratio": time_to_accuracy_ratio(e, s_err, T, B),
+                "excess": excess_error_saving(e, s_err),
+                "strict": training_time_saving(e, s_err, T, B, "strict")["saving"],
+                "robust": training_time_saving(e, s_err, T, B, "median3")["saving"],
+                "final": np.array([a[-1] / b[-1] for a, b in zip(e, s_err, strict=True)]),
+            }
+        )
+    return {
+        "seeds": len(rows),
+        "ratio_mean": np.mean([r["ratio"] for r in rows], axis=0),
+        "ratio_worst": np.max([r["ratio"] for r in rows], axis=0),
+        "excess": np.array([r["excess"] for r in rows]),
+        "strict": np.array([r["strict"] for r in rows]),
+        "robust": np.array([r["robust"] for r in rows]),
+        "final_worst": np.max([r["final"] for r in rows]),
+    }
+
+
+def meets_goal(s: dict) -> bool:
+    return bool(
+        np.all(s["ratio_mean"] <= GOAL["ratio"])
+        and s["excess"].mean() >= GOAL["excess"]
+        and s["robust"].mean() >= GOAL["robust"]
+    )
+
+
+def _methods(exp: Experiment) -> list[str]:
+    return [i for i in exp.inits if i != "scratch"]
+
+
+def _pct(a) -> str:
+    a = 100 * np.atleast_1d(a)
+    return f"{a.mean():.0f} ± {a.std():.0f} %"
+
+
+def _ratios(r: np.ndarray) -> str:
+    return " / ".join("∞" if not np.isfinite(x) else f"{x:.2f}" for x in r)
+
+
+def _by_level(prefix: str, values) -> dict:
+    return {f"{prefix}{c:g}": float(v) for c, v in zip(REPORTED_LEVELS, values, strict=True)}
+
+
+def table(groups, exp: Experiment) -> tuple[list[dict], list[str]]:
+    head = "/".join(f"{c:g}" for c in REPORTED_LEVELS)
+    md = [
+        f"| target | init | time ratio at {head} × plateau (mean; worst seed) | excess-error "
+        "saving | saving, robust rule | saving, strict rule | worst trial 30 / scratch |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    rows = []
+    for target in dict.fromkeys(t for _, t in exp.pairs):
+        for init in _methods(exp):
+            s = summary(groups, exp, target, init)
+            if s is None:
+                continue
+            rows.append(
+                {
+                    "target": target,
+                    "init": init,
+                    "seeds": s["seeds"],
+                    **_by_level("ratio_", s["ratio_mean"]),
+                    **_by_level("ratio_worst_", s["ratio_worst"]),
+                    "excess_saving_mean": float(s["excess"].mean()),
+                    "robust_saving_mean": float(s["robust"].mean()),
+                    "strict_saving_mean": float(s["strict"].mean()),
+                    "final_over_scratch_worst": float(s["final_worst"]),
+                    "meets_goal": meets_goal(s),
+                }
+            )  # fmt: skip
+            md.append(
+                f"| {target} | {init} | {_ratios(s['ratio_mean'])}; {_ratios(s['ratio_worst'])} "
+                f"| {_pct(s['excess'])} | {_pct(s['robust'])} | {_pct(s['strict'])} | "
+                f"{s['final_worst']:.2f} |"
+            )
+    return rows, md
+
+
+def figures(groups, exp: Experiment, out: str) -> list[str]:
+    """Time to accuracy per target and star: one curve per initialisation, spread over seeds."""
+    from interrobot.plotting import plot_time_to_accuracy
+
+    paths = []
+    for target in dict.fromkeys(t for _, t in exp.pairs):
+        for k, star in enumerate(exp.stars):
+            curves, levels = {}, None
+            for init in exp.inits:
+                found = _cells(groups, exp, target, init)
+                if found is None:
+                    continue
+                cells, scratch = found
+                s_err = [scratch[k].errors[0]]
+                levels = level_grid(s_err) if levels is None else levels
+                B = cells[k].babbling_time
+                curves[init] = np.array(
+                    [time_to_accuracy([e], s_err, cells[k].trial_length, B, levels).time
+                     for e in cells[k].errors]
+                )  # fmt: skip
+            if not curves:
+                continue
+            path = os.path.join(out, f"{exp.name}_{target}_star{star}_time_to_accuracy.png")
+            title = f"{exp.name}: {target}, Star {star} (babbling counted on each star here)"
+            plot_time_to_accuracy(levels, curves, path, title=title)
+            paths.append(path)
+    return paths
+
+
+def report(ctx, exp: Experiment):
+    from interrobot.storage import write_csv
+
+    rows, md = table(ctx.groups, exp)
+    write_csv(os.path.join(ctx.out, f"{exp.name}_methods.csv"), rows)
+    figs = figures(ctx.groups, exp, ctx.out)
+    lines = [
+        "Time to accuracy: robot time for both stars to first reach each level (× the scratch "
+        "plateau), babbling counted once, over scratch's; ≤ 0.5 at every level is the goal. "
+        "Excess error: the area between the learning curve and the plateau, saving vs scratch. "
+        "Robust rule: a centred running median of 3 trials must stay ≤ θ. Definitions in "
+        "docs/protocol.md; settings chosen on seeds 0-4.",
+        "",
+        *md,
+        "",
+        *(f"![{ctx.name(f)}]({ctx.name(f)})" for f in figs),
+        "",
+    ]
+    return lines, rows
+
+
+def claims(groups, exp: Experiment) -> list[dict]:
+    out = []
+    for target in dict.fromkeys(t for _, t in exp.pairs):
+        sums = {i: s for i in _methods(exp) if (s := summary(groups, exp, target, i))}
+        if not sums:
+            continue
+        best = min(sums, key=lambda i: float(np.max(sums[i]["ratio_mean"])))
+        s = sums[best]
+        out.append(
+            claim(
+                f"{exp.name}: some transfer method halves the {target}'s robot time to every "
+                "level from 2× to 1.25× the plateau, saves ≥ 50 % of excess error and of "
+                "training time (robust rule)",
+                "goal of issue 15 (the paper: 63 % / 59 % by its strict rule)",
+                f"best {best}: ratios {_ratios(s['ratio_mean'])}, excess {_pct(s['excess'])}, "
+                f"robust {_pct(s['robust'])}, strict {_pct(s['strict'])}",
+                "reproduced" if meets_goal(s) else "not reproduced",
+            )
+        )
+        worst = {i: float(v["final_worst"]) for i, v in sums.items()}
+        ok = [i for i, w in worst.items() if w <= GOAL["final"]]
+        out.append(
+            claim(
+                f"{exp.name}: trial 30 of the {target} no more than 5 % above scratch's",
+                "goal of issue 15",
+                "; ".join(f"{i} {w:.2f}" for i, w in worst.items()),
+                "reproduced" if best in ok else "not reproduced",
+            )
+        )
+    return out
+
+
+_METHODS = ("transfer-ridge", "transfer-ridge-last5", "transfer-ridge-s0.3", "transfer-pa-s0.3")
+EXPERIMENTS.add(
+    "E6",
+    Experiment(
+        name="E6",
+        title="transfer methods beyond the paper, youbot <-> pincher, d = 16",
+        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
+        stars=("1", "2"),
+        inits=("scratch", "random", "transfer-pa", *_METHODS, "transfer-ridge-multi"),
+        latent_dims=(16,),
+        claim="beyond the paper: a new robot should need half the robot time (issue 15)",
+        claims=claims,
+        report=report,
+        in_sensitivity=False,
+    ),
+)
+EXPERIMENTS.add(
+    "E6b",
+    Experiment(
+        name="E6b",
+        title="transfer methods beyond the paper, youbot <-> arm3, d = 7",
+        pairs=(("arm3", "youbot"), ("youbot", "arm3")),
+        stars=("1", "2"),
+        inits=("scratch", "random", "transfer-pa", *_METHODS),
+        latent_dims=(7,),
+        claim="beyond the paper: the same methods between more different arms",
+        claims=claims,
+        report=report,
+        in_sensitivity=False,
+    ),
+)
