@@ -1,0 +1,75 @@
+"""Transfer initialisations beyond the paper: what they transfer, and E6's analysis on
+synthetic records with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from interrobot.experiments.groups import group_records
+from interrobot.experiments.inits import INITS, sources_of, transferred_samples
+from interrobot.experiments.registry import EXPERIMENTS
+from interrobot.experiments.runs import RunSpec
+from interrobot.experiments.store import Store
+from interrobot.experiments.suite.e6 import meets_goal, summary
+
+SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
+             n_source_trials=5, planar=True)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    return Store(tmp_path_factory.mktemp("inits"))
+
+
+def test_last_k_transfers_the_last_trials_of_the_source(store):
+    full, _, s_full = transferred_samples(store, RunSpec(init="transfer-ridge", **SMALL))
+    spec = RunSpec(init="transfer-ridge-last5", **{**SMALL, "n_source_trials": 5})
+    assert INITS.get(spec.init).settings().last == 5
+    # With 5 source trials "last 5" is all of them: the very same samples.
+    same, _, _ = transferred_samples(store, spec)
+    np.testing.assert_array_equal(same, full)
+    assert s_full["n_transferred"] == 5 * 700
+
+
+def test_multi_source_interleaves_both_sources_trial_by_trial(store):
+    spec = RunSpec(init="transfer-ridge-multi", **SMALL)
+    assert sources_of(spec) == ["youbot", "arm3"]
+    X, tau, stats = transferred_samples(store, spec)
+    one, _, _ = transferred_samples(store, RunSpec(init="transfer-ridge", **SMALL))
+    assert stats["sources"] == ["youbot", "arm3"] and len(X) == stats["n_transferred"]
+    per_trial = len(one) // 5
+    np.testing.assert_array_equal(X[:per_trial], one[:per_trial])  # youbot's first trial first
+    assert set(stats["map_heldout_nmse_by_source"]) == {"youbot", "arm3"}
+
+
+def _rec(target, star, init, errors, seed=0, source=None, d=None):
+    return {
+        "spec": {"target": target, "star": star, "init": init, "seed": seed, "source": source,
+                 "latent_dim": d, "planar": False},
+        "trials": [{"ee_rms": e} for e in errors],
+        "trial_length": 8.4,
+        "babbling_time": 0.0 if init == "scratch" else 14.4,
+    }  # fmt: skip
+
+
+def test_e6_summary_measures_a_known_halving():
+    # Scratch falls from 8 to its plateau 1 over 20 trials; the method starts at 1.2 (≤ 1.25 ×
+    # plateau) and stays: it reaches every level in trial 1 of each star.
+    scratch = list(np.r_[np.linspace(8, 1.0, 20), np.ones(10)] * 1e-3)
+    method = list(np.full(30, 1.2e-3))
+    recs = []
+    for star in ("1", "2"):
+        recs.append(_rec("youbot", star, "scratch", scratch))
+        recs.append(_rec("youbot", star, "transfer-ridge", method, 0, "pincher", 16))
+    groups = group_records(recs)
+    s = summary(groups, EXPERIMENTS["E6"], "youbot", "transfer-ridge")
+    # Levels 2.0 … 1.25 × plateau: scratch needs more trials the lower the level; the method 1 each.
+    first = [
+        int(np.argmax(np.array(scratch) <= c * 1e-3)) + 1 for c in (2.0, 1.78, 1.58, 1.41, 1.25)
+    ]
+    expected = (14.4 + 2 * 8.4) / (2 * 8.4 * np.array(first))
+    np.testing.assert_allclose(s["ratio_mean"], expected)
+    assert s["final_worst"] == pytest.approx(1.2)  # 20 % above scratch's last trial
+    assert s["excess"][0] > 0.9
+    assert meets_goal(s) == bool(np.all(expected <= 0.5) and s["robust"].mean() >= 0.5)
