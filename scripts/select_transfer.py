@@ -2,7 +2,7 @@
 
     python scripts/select_transfer.py STORE_ROOT [--seeds 0-4]
 
-STORE_ROOT is the store of a ``reproduce ... E6 --seeds 5`` run (seeds 0-4). Prints the E6 table
+STORE_ROOT is the store of a ``reproduce E6-select --seeds 5`` run (seeds 0-4). Prints the E6 table
 of those seeds and the chosen method; never reads seeds outside --seeds.
 """
 
@@ -25,7 +25,7 @@ def main() -> None:
     args = parser.parse_args()
     lo, hi = (int(v) for v in args.seeds.split("-"))
     seeds = tuple(range(lo, hi + 1))
-    (exp,) = get_experiments(["E6"])
+    (exp,) = get_experiments(["E6-select"])
     store = Store(args.store)
     records = [store.load(s) for s in exp.runs(seeds) if store.has(s)]
     groups = group_records(records)

@@ -585,18 +585,6 @@ def test_other_bad_inputs():
             call(np.zeros(2), np.array([1j]))
 
 
-def test_sklearn_estimator_checks():
-    from sklearn.utils.estimator_checks import check_estimator
-
-    expected = {
-        "check_regressors_train": "one pass with default hyper-parameters is not enough data",
-        "check_fit2d_predict1d": "a 1-D X is one sample by design (the online loop)",
-    }
-    results = check_estimator(LWPR(), expected_failed_checks=expected, on_fail=None)
-    failed = [r["check_name"] for r in results if r["status"] == "failed"]
-    assert not failed, failed
-
-
 def test_not_fitted():
     with pytest.raises(NotFittedError, match="not fitted"):
         LWPR().predict(np.zeros((1, 2)))

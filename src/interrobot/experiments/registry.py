@@ -52,6 +52,7 @@ class Experiment:
     report: Writes its tables and figures and returns its report section.
     in_sensitivity: Its cells take part in the threshold-sensitivity table (a sweep does not).
     options: Settings its analysis reads (which target and star Fig. 6 shows, ...).
+    in_default: Run by ``reproduce`` without names (the paper's experiments); others by name.
     """
 
     name: str
@@ -68,6 +69,7 @@ class Experiment:
     report: ReportFn = _standard_report
     in_sensitivity: bool = True
     options: dict = field(default_factory=dict)
+    in_default: bool = True
 
     def runs(
         self,
@@ -116,20 +118,21 @@ FIGURE_ONLY: dict[str, str] = {}
 
 def get_experiments(names: list[str] | None) -> list[Experiment]:
     """Experiments by name (a figure-only name brings in the experiment whose runs it draws);
-    all when names is empty."""
+    the default ones (the paper's) when names is empty."""
     _load_suite()
     valid = sorted([*EXPERIMENTS.names(), *FIGURE_ONLY])
-    names = names or valid
+    by_upper = {n.upper(): n for n in valid}  # names are case-insensitive
     out: list[Experiment] = []
-    for name in names:
-        key = name.upper() if isinstance(name, str) else name
-        key = FIGURE_ONLY.get(key, key)
-        if key not in EXPERIMENTS.names():
+    default = [n for n in EXPERIMENTS.names() if EXPERIMENTS.get(n).in_default]
+    for name in names or default:
+        key = by_upper.get(name.upper()) if isinstance(name, str) else None
+        if key is None:
             raise InvalidParameterError(
                 f"unknown experiment {name!r}; valid experiments are {', '.join(valid)}"
             )
-        if EXPERIMENTS.get(key) not in out:
-            out.append(EXPERIMENTS.get(key))
+        exp = EXPERIMENTS.get(FIGURE_ONLY.get(key, key))
+        if exp not in out:
+            out.append(exp)
     return out
 
 

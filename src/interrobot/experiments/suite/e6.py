@@ -219,20 +219,40 @@ def claims(groups, exp: Experiment) -> list[dict]:
     return out
 
 
-_METHODS = ("transfer-ridge", "transfer-ridge-last5", "transfer-ridge-s0.3", "transfer-pa-s0.3")
+#: The candidates, compared on seeds 0-4 by the rule of docs/protocol.md (E6-select).
+CANDIDATES = ("transfer-ridge", "transfer-ridge-last5", "transfer-ridge-s0.3", "transfer-pa-s0.3")
 EXPERIMENTS.add(
-    "E6",
+    "E6-select",
     Experiment(
-        name="E6",
-        title="transfer methods beyond the paper, youbot <-> pincher, d = 16",
+        name="E6-select",
+        title="choosing the transfer method beyond the paper (seeds 0-4 only)",
         pairs=(("pincher", "youbot"), ("youbot", "pincher")),
         stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa", *_METHODS, "transfer-ridge-multi"),
+        inits=("scratch", "random", "transfer-pa", *CANDIDATES, "transfer-ridge-multi"),
         latent_dims=(16,),
         claim="beyond the paper: a new robot should need half the robot time (issue 15)",
         claims=claims,
         report=report,
         in_sensitivity=False,
+        in_default=False,
+    ),
+)
+#: Chosen on seeds 0-4 by scripts/select_transfer.py (E6-select); reported on seeds 5-9.
+CHOSEN = ("transfer-ridge",)
+EXPERIMENTS.add(
+    "E6",
+    Experiment(
+        name="E6",
+        title="the chosen transfer method against the paper's, youbot <-> pincher, d = 16",
+        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
+        stars=("1", "2"),
+        inits=("scratch", "random", "transfer-pa", *CHOSEN),
+        latent_dims=(16,),
+        claim="beyond the paper: a new robot should need half the robot time (issue 15)",
+        claims=claims,
+        report=report,
+        in_sensitivity=False,
+        in_default=False,
     ),
 )
 EXPERIMENTS.add(
@@ -242,11 +262,12 @@ EXPERIMENTS.add(
         title="transfer methods beyond the paper, youbot <-> arm3, d = 7",
         pairs=(("arm3", "youbot"), ("youbot", "arm3")),
         stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa", *_METHODS),
+        inits=("scratch", "random", "transfer-pa", *CHOSEN),
         latent_dims=(7,),
         claim="beyond the paper: the same methods between more different arms",
         claims=claims,
         report=report,
         in_sensitivity=False,
+        in_default=False,
     ),
 )
