@@ -74,7 +74,6 @@ def test_learn_and_correspond(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["learn", "youbot", "--trials", "3"], "--trials must be >= 5, got 3"),
         (
             ["transfer", "--source", "pincher", "--target", "youbot", "--latent-dim", "40"],
             r"latent_dim=40 is out of range: valid range is \[1, 16\]",

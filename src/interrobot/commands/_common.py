@@ -3,9 +3,164 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
+import re
+from collections.abc import Callable
 
 from interrobot.exceptions import InvalidParameterError
+
+# -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
+
+#: Largest seed (numpy's SeedSequence takes any, but a seed goes into run keys and file names).
+MAX_SEED = 2**32 - 1
+#: Most seeds ``reproduce --seeds`` runs (a grid of this many seeds is still a list in memory).
+MAX_SEEDS = 10_000
+_INT = re.compile(r"[+-]?\d{1,30}")  # longer digit strings are refused before int() sees them
+
+
+def _whole(text: str, what: str) -> int:
+    text = text.strip()
+    if not _INT.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{what} must be a whole number, got {text!r}")
+    return int(text)
+
+
+def int_in(lo: int, hi: int | None, what: str = "the value") -> Callable[[str], int]:
+    """An argparse ``type=`` for a whole number in ``[lo, hi]`` (``hi`` None: no upper bound
+    but ``10**30``); the error names the value and the range."""
+
+    def parse(text: str) -> int:
+        v = _whole(text, what)
+        if v < lo or (hi is not None and v > hi):
+            rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+            raise argparse.ArgumentTypeError(f"{what} must be in {rng}, got {text.strip()}")
+        return v
+
+    parse.__name__ = what  # argparse names the type in some messages
+    return parse
+
+
+seed_type = int_in(0, MAX_SEED, "a seed")
+trials_type = int_in(5, 10_000, "the number of trials")
+source_trials_type = int_in(1, 10_000, "the number of source trials")
+latent_dim_type = int_in(1, 10_000, "the latent dimension")
+workers_type = int_in(1, 256, "the number of workers")
+
+
+def seeds_type(text: str) -> tuple[int, ...]:
+    """``--seeds``: a count ``N`` (seeds 0..N-1), a range ``A-B`` (inclusive) or a list
+    ``A,B,...``; at most :data:`MAX_SEEDS` seeds, each in [0, MAX_SEED], no repeats."""
+    text = text.strip()
+    what = repr(text)
+    expected = "a count N (seeds 0..N-1), a range A-B or a list A,B,..."
+    if re.fullmatch(r"\d{1,30}", text):
+        n = int(text)
+        if not 1 <= n <= MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"{what}: a count of seeds must be in [1, {MAX_SEEDS}], got {n}"
+            )
+        return tuple(range(n))
+    m = re.fullmatch(r"(\d{1,30})\s*-\s*(\d{1,30})", text)
+    if m:
+        a, b = int(m[1]), int(m[2])
+        if a > b or b > MAX_SEED:
+            raise argparse.ArgumentTypeError(
+                f"{what}: a range A-B needs 0 <= A <= B <= {MAX_SEED}, got {a}-{b}"
+            )
+        if b - a + 1 > MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"{what}: at most {MAX_SEEDS} seeds, the range has {b - a + 1}"
+            )
+        return tuple(range(a, b + 1))
+    if "," in text:
+        parts = [p.strip() for p in text.split(",")]
+        if not all(re.fullmatch(r"\d{1,30}", p) for p in parts):
+            raise argparse.ArgumentTypeError(f"{what}: {expected}")
+        seeds = [int(p) for p in parts]
+        if len(seeds) > MAX_SEEDS or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
+            raise argparse.ArgumentTypeError(
+                f"{what}: a list needs distinct seeds in [0, {MAX_SEED}], at most {MAX_SEEDS}"
+            )
+        return tuple(seeds)
+    raise argparse.ArgumentTypeError(f"{what}: {expected}")
+
+
+def format_seeds(seeds: tuple[int, ...]) -> str:
+    """``0-4`` for a contiguous run of seeds, else the list ``3, 7``."""
+    if len(seeds) > 2 and list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
+
+
+def dask_type(text: str) -> str:
+    """``--dask``: parsed by :func:`interrobot.experiments.runner.parse_dask_address` (the
+    address is kept as given; the runner parses it again)."""
+    from interrobot.experiments.interrupts import parse_dask_address
+
+    try:
+        parse_dask_address(text)
+    except InvalidParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+# -- output folders -----------------------------------------------------------------------------
+
+
+def _unwritable(folder: str) -> str | None:
+    """Why nothing can be made in the existing folder ``folder``, or None."""
+    if os.access(folder, os.W_OK | os.X_OK):
+        return None
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            return os.strerror(errno.EROFS)
+    except OSError:
+        pass
+    return os.strerror(errno.EACCES)
+
+
+def prepare_out(path: str | None, option: str = "--out") -> str | None:
+    """Check that ``path`` is, or can be made as, a folder this process can write in; raises
+    one line naming the path and the problem. Nothing is created (the first write makes the
+    folder), so a command refused later leaves nothing behind.
+
+    Args:
+        path: The folder (None: nothing to check).
+        option: The option that named it, for the message.
+
+    Raises:
+        InvalidParameterError: empty, an existing file, inside a file, or not writable.
+    """
+    if path is None:
+        return None
+    if not str(path).strip():
+        raise InvalidParameterError(f"{option} is empty: give a folder")
+    here = os.path.abspath(path)
+    if os.path.exists(here) and not os.path.isdir(here):
+        raise InvalidParameterError(f"{option} {path}: exists and is not a folder")
+    probe = here
+    while not os.path.exists(probe):
+        parent = os.path.dirname(probe)
+        if parent == probe:
+            break
+        probe = parent
+    if not os.path.isdir(probe):
+        raise InvalidParameterError(f"{option} {path}: {probe} is a file, not a folder")
+    why = _unwritable(probe)
+    if why is not None:
+        raise InvalidParameterError(f"{option} {path}: {probe}: {why}")
+    return path
+
+
+def prepare_out_file(path: str, option: str = "--out") -> str:
+    """Like :func:`prepare_out` for a file to be written: not a folder, its folder writable."""
+    if not str(path).strip():
+        raise InvalidParameterError(f"{option} is empty: give a file")
+    if os.path.isdir(path):
+        raise InvalidParameterError(f"{option} {path}: is a folder, not a file")
+    prepare_out(os.path.dirname(os.path.abspath(path)), option)
+    return path
 
 
 def add_robot(p: argparse.ArgumentParser, name: str = "robot", help: str = "robot") -> None:
@@ -21,7 +176,9 @@ def add_star(p: argparse.ArgumentParser) -> None:
 def add_learning(p: argparse.ArgumentParser) -> None:
     from interrobot.learners import LEARNERS
 
-    p.add_argument("--trials", type=int, default=30, help="online trials (default 30)")
+    p.add_argument(
+        "--trials", type=trials_type, default=30, help="online trials, 5-10000 (default 30)"
+    )
     p.add_argument(
         "--learner",
         choices=LEARNERS.names(),
@@ -33,7 +190,7 @@ def add_learning(p: argparse.ArgumentParser) -> None:
 def add_source_trials(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--source-trials",
-        type=int,
+        type=source_trials_type,
         default=15,
         help="scratch trials of the source whose samples are transferred (default 15: 12600)",
     )
@@ -48,17 +205,17 @@ def add_cache(p: argparse.ArgumentParser) -> None:
 
 
 def add_seed_out(p: argparse.ArgumentParser, default_out: str) -> None:
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed_type, default=0, help="random seed >= 0 (default 0)")
     p.add_argument("--out", default=default_out, help=f"output folder (default {default_out})")
 
 
 def check_trials(args: argparse.Namespace) -> None:
     from interrobot.experiments.metrics import LAST_TRIALS
 
-    if args.trials < LAST_TRIALS:
+    if not LAST_TRIALS <= args.trials <= 10_000:
         raise InvalidParameterError(
-            f"--trials must be >= {LAST_TRIALS}, got {args.trials}: the convergence threshold "
-            f"is the median of the last {LAST_TRIALS} scratch trials"
+            f"--trials must be in [{LAST_TRIALS}, 10000], got {args.trials}: the convergence "
+            f"threshold is the median of the last {LAST_TRIALS} scratch trials"
         )
 
 

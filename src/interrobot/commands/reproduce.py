@@ -8,7 +8,15 @@ import shlex
 import sys
 import time
 
-from interrobot.commands._common import add_learning, add_source_trials, check_trials
+from interrobot.commands._common import (
+    add_learning,
+    add_source_trials,
+    check_trials,
+    dask_type,
+    format_seeds,
+    seeds_type,
+    workers_type,
+)
 from interrobot.exceptions import InvalidParameterError
 
 
@@ -45,17 +53,23 @@ def add_parser(sub) -> None:
         "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
     )
     p.add_argument(
-        "--seeds", type=int, default=None, help="number of seeds (default 5; 1 with --quick)"
+        "--seeds",
+        type=seeds_type,
+        default=None,
+        metavar="N|A-B|A,B,...",
+        help="seeds: a count N (seeds 0..N-1, at most 10000), a range A-B or a list A,B "
+        "(default 5; 1 with --quick)",
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=workers_type,
         default=max(1, min(2, os.cpu_count() or 1)),
-        help="local worker processes (default: 2 or the number of cores)",
+        help="local worker processes, 1-256 (default: 2 or the number of cores)",
     )
     p.add_argument(
         "--dask",
         default=None,
+        type=dask_type,
         metavar="ADDRESS",
         help="run on a Dask cluster: a scheduler address, or 'local[:N]' for a local one",
     )
@@ -81,10 +95,15 @@ def run(args: argparse.Namespace) -> int:
         experiments = [card_experiment(args.target, args.source, stars=stars)]
     else:
         experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
-    n_seeds = args.seeds if args.seeds is not None else (1 if args.quick else 5)
-    if n_seeds < 1:
-        raise InvalidParameterError(f"--seeds must be >= 1, got {n_seeds}")
-    seeds = tuple(range(n_seeds))
+        no_quick = [e.name for e in experiments if args.quick and not e.quick_pairs]
+        if no_quick:
+            with_quick = [e.name for e in get_experiments(None) if e.quick_pairs]
+            raise InvalidParameterError(
+                f"--quick: {', '.join(no_quick)} {'has' if len(no_quick) == 1 else 'have'} no "
+                f"quick variant (experiments with one: {', '.join(with_quick) or 'none'}); "
+                "drop --quick or name only those"
+            )
+    seeds = args.seeds if args.seeds is not None else tuple(range(1 if args.quick else 5))
     grid = dict(
         quick=args.quick,
         n_trials=args.trials,
@@ -94,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
     specs = list(dict.fromkeys(s for e in experiments for s in e.runs(seeds, **grid)))
     root = os.path.join(args.out, "store")
     print(
-        f"{len(specs)} runs ({', '.join(e.name for e in experiments)}; seeds {list(seeds)}), "
+        f"{len(specs)} runs ({', '.join(e.name for e in experiments)}; seeds "
+        f"{format_seeds(seeds)}), "
         f"results in {args.out}; finished runs in {root} are reused"
     )
     store = Store(root)

@@ -13,6 +13,7 @@ from interrobot.commands._common import (
     add_source_trials,
     add_star,
     check_trials,
+    latent_dim_type,
     learn_and_report,
 )
 
@@ -40,7 +41,9 @@ def add_parser(sub) -> None:
         default="pa",
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
-    p.add_argument("--latent-dim", type=int, default=16, help="latent dimension d (default 16)")
+    p.add_argument(
+        "--latent-dim", type=latent_dim_type, default=16, help="latent dimension d (default 16)"
+    )
     add_source_trials(p)
     add_learning(p)
     add_seed_out(p, "results/transfer")
