@@ -3,7 +3,8 @@
 Each subcommand is a module of :mod:`interrobot.commands` (its parser beside its handler).
 Every command that produces results takes ``--seed`` and ``--out DIR`` and writes standard files
 (CSV, JSON, NumPy ``.npz``, PNG) into DIR. Errors of the library are printed as one line
-(``interrobot: error: ...``) with exit status 2, never as a traceback.
+(``interrobot: error: ...``) with exit status 2, never as a traceback; so is a file-system error
+(``interrobot: error: PATH: PROBLEM``). Arguments are checked by the parser before any work.
 """
 
 from __future__ import annotations
@@ -45,6 +46,11 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except InterrobotError as exc:
         print(f"interrobot: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file-system error the checks before the work could not foresee
+        where = exc.filename if exc.filename is not None else ""
+        why = exc.strerror or str(exc) or type(exc).__name__
+        print(f"interrobot: error: {f'{where}: ' if where else ''}{why}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrobot: interrupted; finished results are kept", file=sys.stderr)

@@ -109,21 +109,36 @@ def dask_type(text: str) -> str:
 
 
 def _unwritable(folder: str) -> str | None:
-    """Why nothing can be made in the existing folder ``folder``, or None."""
-    if os.access(folder, os.W_OK | os.X_OK):
-        return None
+    """Why nothing can be made in the existing folder ``folder``, or None. Permission bits do not
+    stop root, a read-only file system or a virtual one (/proc) does: a folder is made there
+    and removed again to find out."""
     try:
         if os.statvfs(folder).f_flag & os.ST_RDONLY:
             return os.strerror(errno.EROFS)
     except OSError:
         pass
-    return os.strerror(errno.EACCES)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return os.strerror(errno.EACCES)
+    probe = os.path.join(folder, f".interrobot-probe-{os.getpid()}")
+    try:
+        os.mkdir(probe)
+    except FileExistsError:
+        return None
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    try:
+        os.rmdir(probe)
+    except OSError:
+        pass
+    return None
 
 
-def prepare_out(path: str | None, option: str = "--out") -> str | None:
+def prepare_out(
+    path: str | None, option: str = "--out", *, _shown: str | None = None
+) -> str | None:
     """Check that ``path`` is, or can be made as, a folder this process can write in; raises
-    one line naming the path and the problem. Nothing is created (the first write makes the
-    folder), so a command refused later leaves nothing behind.
+    one line naming the path and the problem. Nothing is left behind (the first write makes the
+    folder), so a command refused later leaves nothing.
 
     Args:
         path: The folder (None: nothing to check).
@@ -134,22 +149,24 @@ def prepare_out(path: str | None, option: str = "--out") -> str | None:
     """
     if path is None:
         return None
+    shown = path if _shown is None else _shown
     if not str(path).strip():
         raise InvalidParameterError(f"{option} is empty: give a folder")
-    here = os.path.abspath(path)
-    if os.path.exists(here) and not os.path.isdir(here):
-        raise InvalidParameterError(f"{option} {path}: exists and is not a folder")
-    probe = here
-    while not os.path.exists(probe):
+    if os.path.exists(path) and not os.path.isdir(path):
+        what = "exists and is not a folder" if shown == path else f"{path} is a file, not a folder"
+        raise InvalidParameterError(f"{option} {shown}: {what}")
+    probe = os.path.normpath(path)
+    while not os.path.lexists(probe):
         parent = os.path.dirname(probe)
-        if parent == probe:
+        if parent in ("", probe):
+            probe = parent or "."
             break
         probe = parent
     if not os.path.isdir(probe):
-        raise InvalidParameterError(f"{option} {path}: {probe} is a file, not a folder")
+        raise InvalidParameterError(f"{option} {shown}: {probe} is a file, not a folder")
     why = _unwritable(probe)
     if why is not None:
-        raise InvalidParameterError(f"{option} {path}: {probe}: {why}")
+        raise InvalidParameterError(f"{option} {shown}: cannot write in {probe} ({why})")
     return path
 
 
@@ -159,7 +176,7 @@ def prepare_out_file(path: str, option: str = "--out") -> str:
         raise InvalidParameterError(f"{option} is empty: give a file")
     if os.path.isdir(path):
         raise InvalidParameterError(f"{option} {path}: is a folder, not a file")
-    prepare_out(os.path.dirname(os.path.abspath(path)), option)
+    prepare_out(os.path.dirname(path) or ".", option, _shown=path)
     return path
 
 
@@ -256,10 +273,12 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     from interrobot.experiments.store import Store
     from interrobot.learners import LEARNERS
 
+    prepare_out(args.out)
+    prepare_out(args.cache, "--cache")
     store = Store(args.cache or args.out)
-    os.makedirs(args.out, exist_ok=True)
     learner_path = os.path.join(args.out, LEARNERS.get(spec.learner).file_name)
     record = run_with_bar(store, spec, desc, learner_path)
+    os.makedirs(args.out, exist_ok=True)
     scratch = (
         record
         if spec.init == BASELINE

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from interrobot.commands._common import add_cache, add_robot, add_seed_out
+from interrobot.commands._common import add_cache, add_robot, add_seed_out, prepare_out
 
 
 def add_parser(sub) -> None:
@@ -27,7 +27,11 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from interrobot.experiments.store import Store
+    from interrobot.robots import get_spec
 
+    get_spec(args.robot)
+    prepare_out(args.out)
+    prepare_out(args.cache, "--cache")
     store = Store(args.cache or args.out)
     data = store.babbling(args.robot, args.seed, args.planar)
     os.makedirs(args.out, exist_ok=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from interrobot.commands._common import add_cache, add_robot, add_seed_out
+from interrobot.commands._common import add_cache, add_robot, add_seed_out, prepare_out
 
 
 def add_parser(sub) -> None:
@@ -32,6 +32,8 @@ def run(args: argparse.Namespace) -> int:
     from interrobot.storage import save_npz_atomic
 
     get_spec(args.source), get_spec(args.target)  # both names checked before any simulation
+    prepare_out(args.out)
+    prepare_out(args.cache, "--cache")
     store = Store(args.cache or args.out)
     source = store.babbling(args.source, args.seed, args.planar)
     target = store.babbling(args.target, args.seed, args.planar)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 
+from interrobot.commands._common import prepare_out_file
 from interrobot.exceptions import InvalidParameterError
 
 EXAMPLES = """examples:
@@ -136,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or _default_out(args, refs)
     if not out.lower().endswith(".mp4"):
         raise InvalidParameterError(f"--out must end in .mp4, got {out!r}")
+    prepare_out_file(out)
     common = dict(layout=args.layout, size=size, camera=args.camera)
     info = render_comparison(trials, robot, out, fps=args.fps, speed=args.speed, **common)
     written = [info.path]

@@ -14,6 +14,7 @@ from interrobot.commands._common import (
     check_trials,
     dask_type,
     format_seeds,
+    prepare_out,
     seeds_type,
     workers_type,
 )
@@ -111,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         learner=args.learner,
     )
     specs = list(dict.fromkeys(s for e in experiments for s in e.runs(seeds, **grid)))
+    prepare_out(args.out)
     root = os.path.join(args.out, "store")
     print(
         f"{len(specs)} runs ({', '.join(e.name for e in experiments)}; seeds "

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import os
 
+from interrobot.commands._common import prepare_out_file
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -52,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             f"{out!r} exists (a card is yours to edit): give --force to overwrite it, or --out"
         )
+    prepare_out_file(out)
     omega = autosetup.OMEGA if args.omega is None else args.omega
     if not omega > 0:
         raise InvalidParameterError(f"--omega must be > 0 rad/s, got {args.omega}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from interrobot.commands._common import add_robot, add_seed_out, add_star
+from interrobot.commands._common import add_robot, add_seed_out, add_star, prepare_out
 
 
 def add_parser(sub) -> None:
@@ -36,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from interrobot.storage import write_json
 
     robot = load_robot(args.robot)
+    prepare_out(args.out)
     traj = star_trajectory(robot, args.robot, args.star)
     ff = OracleFeedForward(robot) if args.feedforward == "oracle" else FeedForward()
     log, metrics = run_trial(robot, traj, ff, learn=False)

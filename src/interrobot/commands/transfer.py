@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         n_source_trials=args.source_trials,
         learner=args.learner,
     )
+    _check_latent_dim(spec)  # before the progress bar and any simulation
     desc = f"{args.target} star {args.star} {spec.init} from {args.source}"
     summary = learn_and_report(
         args, spec, desc, lambda store, record: _map_outputs(args, spec, store)
@@ -76,6 +77,16 @@ def run(args: argparse.Namespace) -> int:
         + (f"; LPA clusters: {summary['lpa_n_clusters']}" if "lpa_n_clusters" in summary else "")
     )
     return 0
+
+
+def _check_latent_dim(spec) -> None:
+    from interrobot.robots import get_spec, load_robot
+    from interrobot.transfer.base import resolve_latent_dim
+
+    get_spec(spec.source)
+    resolve_latent_dim(
+        spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof
+    )
 
 
 def _map_outputs(args, spec, store) -> dict:
