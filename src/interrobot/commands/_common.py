@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import os
 import re
+import shutil
 from collections.abc import Callable
 
 from interrobot.exceptions import InvalidParameterError
+from interrobot.storage import atomic_path
 
 # -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
 
@@ -266,6 +269,9 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     """What ``learn`` and ``transfer`` share: the run with a bar, its scratch baseline, and
     metrics.csv, learning_curve.png, config.json and the learner file in ``args.out``.
 
+    The trained learner is kept in the store beside the run's record (``learners/KEY.EXT``) and
+    copied to ``args.out`` on every invocation with config.json, so the two always describe the
+    same run; a learner file of another learner kind left there is removed.
     ``extra_fn(store, record) -> dict`` adds fields to config.json.
     """
     from interrobot.experiments.run_summary import describe, write_run_outputs
@@ -276,8 +282,9 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")
     store = Store(args.cache or args.out)
-    learner_path = os.path.join(args.out, LEARNERS.get(spec.learner).file_name)
-    record = run_with_bar(store, spec, desc, learner_path)
+    file_name = LEARNERS.get(spec.learner).file_name
+    kept = store.learner_path(spec)
+    record = run_with_bar(store, spec, desc, kept)
     os.makedirs(args.out, exist_ok=True)
     scratch = (
         record
@@ -285,10 +292,15 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
         else run_with_bar(store, spec.scratch(), f"{spec.target} star {spec.star} scratch baseline")
     )
     extra = extra_fn(store, record) if extra_fn is not None else None
+    # A learner file of another kind (registered, or a plugin's learner.*) is not this run's.
+    others = {LEARNERS.get(n).file_name for n in LEARNERS.names()}
+    others |= {f for f in os.listdir(args.out) if f.startswith("learner.") and ".tmp-" not in f}
+    for other in others - {file_name}:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(os.path.join(args.out, other))
     summary = write_run_outputs(args.out, spec, record, scratch, extra)
+    with atomic_path(os.path.join(args.out, file_name)) as tmp:
+        shutil.copyfile(kept, tmp)
     print(describe(spec, summary))
-    print(
-        f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, "
-        f"{os.path.basename(learner_path)}"
-    )
+    print(f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, {file_name}")
     return summary

@@ -47,14 +47,14 @@ def run(args: argparse.Namespace) -> int:
     from interrobot.robots.robot import Robot
     from interrobot.robots.spec import PIDGains
 
-    out = args.out or os.path.splitext(args.mjcf)[0] + ".toml"
+    out = args.out if args.out is not None else os.path.splitext(args.mjcf)[0] + ".toml"
     if not out.lower().endswith(".toml"):
         raise InvalidParameterError(f"--out must be a .toml file, got {out!r}")
+    prepare_out_file(out)
     if os.path.exists(out) and not args.force:
         raise InvalidParameterError(
             f"{out!r} exists (a card is yours to edit): give --force to overwrite it, or --out"
         )
-    prepare_out_file(out)
     omega = autosetup.OMEGA if args.omega is None else args.omega
     if not omega > 0:
         raise InvalidParameterError(f"--omega must be > 0 rad/s, got {args.omega}")

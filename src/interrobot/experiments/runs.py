@@ -133,8 +133,9 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         store: Where shared pieces and the finished run live.
         spec: The run.
         progress: Called as ``progress(trial, metrics)`` after each trial.
-        learner_path: Also save the trained learner there (its own format, else a pickle); a
-            finished run is redone if that file is missing.
+        learner_path: Also save the trained learner there (its own format, else a pickle),
+            before the record; a finished run is redone if that file is missing. ``learn`` and
+            ``transfer`` pass ``store.learner_path(spec)``, so the file belongs to the run.
     """
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)

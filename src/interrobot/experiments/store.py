@@ -122,6 +122,15 @@ class Store:
             raise CorruptFileError(f"{self.result_path(spec)}: no valid record of this run")
         return rec
 
+    def learner_path(self, spec: RunSpec) -> str:
+        """Where ``learn`` and ``transfer`` keep the run's trained learner (``learners/KEY.EXT``,
+        the extension of the learner's file name): keyed by the run, so it always belongs to
+        the record of that key."""
+        from interrobot.learners import LEARNERS
+
+        ext = os.path.splitext(LEARNERS.get(spec.learner).file_name)[1]
+        return self.path("learners", spec.key + ext)
+
     def experience_path(self, spec: RunSpec) -> str:
         return self.path("cache", "experience_" + spec.key + ".npz")
 
