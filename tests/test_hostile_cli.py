@@ -339,3 +339,13 @@ def test_stale_learner_file_is_never_left_beside_another_config(tmp_path, capsys
         assert (out / "learner.npz").read_bytes() == models[star]
     assert models["1"] != models["2"]
     capsys.readouterr()
+
+
+def test_robots_lists_star_speeds_against_limits(capsys):
+    """The youbot's planar stars exceed its π/2 rad/s limit, Stars 1-2 do not (issue 14)."""
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    rows = {tuple(line.split()[:2]): line for line in out.splitlines() if "rad/s" not in line}
+    assert rows[("youbot", "p1")].endswith("1.57  EXCEEDS")
+    assert rows[("youbot", "1")].split()[-1] == "1.57"
+    assert rows[("pincher", "1")].split()[-1] == "none"

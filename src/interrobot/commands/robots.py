@@ -14,7 +14,8 @@ def add_parser(sub) -> None:
         description=(
             "List the registered robots (the paper's youBot, PhantomX Pincher, 3-DoF and 2-link "
             "arms) with their degrees of freedom, torque limits, PID gains and LWPR settings "
-            "(the paper's Table I) and their star tasks: centre [m], ray length and trial length."
+            "(the paper's Table I), their star tasks (centre [m], ray length, trial length) and "
+            "each star's peak desired joint speed against the joint velocity limit."
         ),
     )
     p.set_defaults(func=run)
@@ -30,6 +31,7 @@ def _star_text(spec) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from interrobot.robots import get_spec, load_robot, robot_names
+    from interrobot.scenarios import format_star_speeds, star_speeds
 
     rows = []
     for name in robot_names():
@@ -49,4 +51,8 @@ def run(args: argparse.Namespace) -> int:
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     for r in [header, ["-" * w for w in widths], *rows]:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
+    print()
+    print("Peak desired joint speed of each star against the joint's velocity limit:")
+    for line in format_star_speeds(star_speeds()):
+        print(line)
     return 0
