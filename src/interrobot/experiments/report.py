@@ -5,12 +5,15 @@ summary and ``report.md``. Every experiment writes its own sections
 from __future__ import annotations
 
 import os
+import re
+import shutil
+import tempfile
 from dataclasses import dataclass
 
 from interrobot.experiments.groups import Groups, group_records
 from interrobot.experiments.registry import Experiment
-from interrobot.experiments.store import Store
-from interrobot.storage import atomic_path, write_csv, write_json
+from interrobot.experiments.store import Store, pid_alive
+from interrobot.storage import write_csv, write_json
 
 
 @dataclass
@@ -75,10 +78,35 @@ def write_report(
     n_computed: int | None = None,
 ) -> str:
     """Tables (Markdown and CSV), figures, ``summary.json`` and ``report.md`` into ``out``;
-    returns the report's path."""
+    returns the report's path.
+
+    The report is rewritten as a whole or not at all: every file is written into a temporary
+    folder inside ``out`` and moved into place (report.md last) only when all are written, so a
+    failure leaves the previous report as it was.
+    """
+    os.makedirs(out, exist_ok=True)
+    for name in os.listdir(out):  # the folder of a writer that was killed
+        m = re.fullmatch(r"\.report\.tmp-(\d+)-.*", name)
+        if m and not pid_alive(int(m[1])):
+            shutil.rmtree(os.path.join(out, name), ignore_errors=True)
+    tmp = tempfile.mkdtemp(prefix=f".report.tmp-{os.getpid()}-", dir=out)
+    try:
+        _write_report(store, experiments, records, tmp, command, wall_time, seeds, n_computed)
+        names = sorted(os.listdir(tmp), key=lambda n: (n == "report.md", n))
+        for name in names:
+            dest = os.path.join(out, name)
+            if os.path.isdir(dest) and not os.path.islink(dest):
+                shutil.rmtree(dest)
+            os.replace(os.path.join(tmp, name), dest)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return os.path.join(out, "report.md")
+
+
+def _write_report(store, experiments, records, out, command, wall_time, seeds, n_computed):
+    """Every file of the report into ``out`` (a fresh folder)."""
     from interrobot.experiments.tables import sensitivity_table
 
-    os.makedirs(out, exist_ok=True)
     ctx = ReportContext(store, group_records(records), out)
     summary: dict = {
         "seeds": list(seeds),
@@ -118,10 +146,8 @@ def write_report(
         sens_md,
         "",
     ]
-    path = os.path.join(out, "report.md")
-    with atomic_path(path) as tmp, open(tmp, "w") as f:
+    with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(lines))
-    return path
 
 
 def _header(summary: dict, n_computed: int | None) -> list[str]:
