@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import time
 import warnings
 from typing import TYPE_CHECKING
 
@@ -38,6 +40,52 @@ class CorruptStoreWarning(UserWarning):
     """A store file failed verification; it is recomputed."""
 
 
+#: A temporary file of :func:`interrobot.storage.atomic_path`: ``NAME.tmp-PID[SUFFIX]``.
+_TMP = re.compile(r"\.tmp-(\d+)")
+#: Seconds a temporary file of a dead process must be old before it is removed: on a shared
+#: file system a Dask worker on another host has a process id this host does not know, and its
+#: file is young while being written.
+STALE_TMP_AGE = 60.0
+# Stores already cleaned by this process (a worker opens one per task).
+_CLEANED: set[str] = set()
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this id exists on this host (``kill(pid, 0)``)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # exists but not ours, or not a valid id: leave it
+    return True
+
+
+def remove_stale_tmp(folder: str, min_age: float = STALE_TMP_AGE) -> list[str]:
+    """Remove the temporary files (``*.tmp-PID*``) in ``folder`` of processes that are gone
+    (left by a worker killed while writing), at least ``min_age`` s old; returns their paths."""
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    now = time.time()
+    for name in names:
+        m = _TMP.search(name)
+        if m is None or pid_alive(int(m[1])):
+            continue
+        path = os.path.join(folder, name)
+        try:
+            if now - os.lstat(path).st_mtime >= min_age and not os.path.isdir(path):
+                os.remove(path)
+                removed.append(path)
+        except OSError:
+            pass  # gone already, or not ours to remove
+    return removed
+
+
 #: Fields every trial row of a run record has (numbers).
 TRIAL_FIELDS = ("ee_rms", "joint_rms", "peak_torque_ratio", "wall_time")
 
@@ -50,6 +98,11 @@ class Store:
         # Folders are made by the first write, so a command refused before any work leaves none.
         self.root = os.fspath(root)
         self._reported: set[str] = set()
+        key = os.path.abspath(self.root)
+        if key not in _CLEANED:  # once per process: temporary files of killed workers
+            _CLEANED.add(key)
+            for sub in ("cache", "runs", "logs", "learners"):
+                remove_stale_tmp(self.path(sub))
 
     def _corrupt(self, path: str, why: str) -> None:
         """Report a file that failed verification once, and move it aside (it is recomputed)."""
