@@ -3,9 +3,184 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import os
+import re
+import shutil
+from collections.abc import Callable
 
 from interrobot.exceptions import InvalidParameterError
+from interrobot.storage import atomic_path
+
+# -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
+
+#: Largest seed (numpy's SeedSequence takes any, but a seed goes into run keys and file names).
+MAX_SEED = 2**32 - 1
+#: Most seeds ``reproduce --seeds`` runs (a grid of this many seeds is still a list in memory).
+MAX_SEEDS = 10_000
+_INT = re.compile(r"[+-]?\d{1,30}")  # longer digit strings are refused before int() sees them
+
+
+def _whole(text: str, what: str) -> int:
+    text = text.strip()
+    if not _INT.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{what} must be a whole number, got {text!r}")
+    return int(text)
+
+
+def int_in(lo: int, hi: int | None, what: str = "the value") -> Callable[[str], int]:
+    """An argparse ``type=`` for a whole number in ``[lo, hi]`` (``hi`` None: no upper bound
+    but ``10**30``); the error names the value and the range."""
+
+    def parse(text: str) -> int:
+        v = _whole(text, what)
+        if v < lo or (hi is not None and v > hi):
+            rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+            raise argparse.ArgumentTypeError(f"{what} must be in {rng}, got {text.strip()}")
+        return v
+
+    parse.__name__ = what  # argparse names the type in some messages
+    return parse
+
+
+seed_type = int_in(0, MAX_SEED, "a seed")
+trials_type = int_in(5, 10_000, "the number of trials")
+source_trials_type = int_in(1, 10_000, "the number of source trials")
+latent_dim_type = int_in(1, 10_000, "the latent dimension")
+workers_type = int_in(1, 256, "the number of workers")
+
+
+def seeds_type(text: str) -> tuple[int, ...]:
+    """``--seeds``: a count ``N`` (seeds 0..N-1), a range ``A-B`` (inclusive) or a list
+    ``A,B,...``; at most :data:`MAX_SEEDS` seeds, each in [0, MAX_SEED], no repeats."""
+    text = text.strip()
+    what = repr(text)
+    expected = "a count N (seeds 0..N-1), a range A-B or a list A,B,..."
+    if re.fullmatch(r"\d{1,30}", text):
+        n = int(text)
+        if not 1 <= n <= MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"{what}: a count of seeds must be in [1, {MAX_SEEDS}], got {n}"
+            )
+        return tuple(range(n))
+    m = re.fullmatch(r"(\d{1,30})\s*-\s*(\d{1,30})", text)
+    if m:
+        a, b = int(m[1]), int(m[2])
+        if a > b or b > MAX_SEED:
+            raise argparse.ArgumentTypeError(
+                f"{what}: a range A-B needs 0 <= A <= B <= {MAX_SEED}, got {a}-{b}"
+            )
+        if b - a + 1 > MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"{what}: at most {MAX_SEEDS} seeds, the range has {b - a + 1}"
+            )
+        return tuple(range(a, b + 1))
+    if "," in text:
+        parts = [p.strip() for p in text.split(",")]
+        if not all(re.fullmatch(r"\d{1,30}", p) for p in parts):
+            raise argparse.ArgumentTypeError(f"{what}: {expected}")
+        seeds = [int(p) for p in parts]
+        if len(seeds) > MAX_SEEDS or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
+            raise argparse.ArgumentTypeError(
+                f"{what}: a list needs distinct seeds in [0, {MAX_SEED}], at most {MAX_SEEDS}"
+            )
+        return tuple(seeds)
+    raise argparse.ArgumentTypeError(f"{what}: {expected}")
+
+
+def format_seeds(seeds: tuple[int, ...]) -> str:
+    """``0-4`` for a contiguous run of seeds, else the list ``3, 7``."""
+    if len(seeds) > 2 and list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
+
+
+def dask_type(text: str) -> str:
+    """``--dask``: parsed by :func:`interrobot.experiments.runner.parse_dask_address` (the
+    address is kept as given; the runner parses it again)."""
+    from interrobot.experiments.interrupts import parse_dask_address
+
+    try:
+        parse_dask_address(text)
+    except InvalidParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+# -- output folders -----------------------------------------------------------------------------
+
+
+def _unwritable(folder: str) -> str | None:
+    """Why nothing can be made in the existing folder ``folder``, or None. Permission bits do not
+    stop root, a read-only file system or a virtual one (/proc) does: a folder is made there
+    and removed again to find out."""
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            return os.strerror(errno.EROFS)
+    except OSError:
+        pass
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return os.strerror(errno.EACCES)
+    probe = os.path.join(folder, f".interrobot-probe-{os.getpid()}")
+    try:
+        os.mkdir(probe)
+    except FileExistsError:
+        return None
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    try:
+        os.rmdir(probe)
+    except OSError:
+        pass
+    return None
+
+
+def prepare_out(
+    path: str | None, option: str = "--out", *, _shown: str | None = None
+) -> str | None:
+    """Check that ``path`` is, or can be made as, a folder this process can write in; raises
+    one line naming the path and the problem. Nothing is left behind (the first write makes the
+    folder), so a command refused later leaves nothing.
+
+    Args:
+        path: The folder (None: nothing to check).
+        option: The option that named it, for the message.
+
+    Raises:
+        InvalidParameterError: empty, an existing file, inside a file, or not writable.
+    """
+    if path is None:
+        return None
+    shown = path if _shown is None else _shown
+    if not str(path).strip():
+        raise InvalidParameterError(f"{option} is empty: give a folder")
+    if os.path.exists(path) and not os.path.isdir(path):
+        what = "exists and is not a folder" if shown == path else f"{path} is a file, not a folder"
+        raise InvalidParameterError(f"{option} {shown}: {what}")
+    probe = os.path.normpath(path)
+    while not os.path.lexists(probe):
+        parent = os.path.dirname(probe)
+        if parent in ("", probe):
+            probe = parent or "."
+            break
+        probe = parent
+    if not os.path.isdir(probe):
+        raise InvalidParameterError(f"{option} {shown}: {probe} is a file, not a folder")
+    why = _unwritable(probe)
+    if why is not None:
+        raise InvalidParameterError(f"{option} {shown}: cannot write in {probe} ({why})")
+    return path
+
+
+def prepare_out_file(path: str, option: str = "--out") -> str:
+    """Like :func:`prepare_out` for a file to be written: not a folder, its folder writable."""
+    if not str(path).strip():
+        raise InvalidParameterError(f"{option} is empty: give a file")
+    if os.path.isdir(path):
+        raise InvalidParameterError(f"{option} {path}: is a folder, not a file")
+    prepare_out(os.path.dirname(path) or ".", option, _shown=path)
+    return path
 
 
 def add_robot(p: argparse.ArgumentParser, name: str = "robot", help: str = "robot") -> None:
@@ -21,7 +196,9 @@ def add_star(p: argparse.ArgumentParser) -> None:
 def add_learning(p: argparse.ArgumentParser) -> None:
     from interrobot.learners import LEARNERS
 
-    p.add_argument("--trials", type=int, default=30, help="online trials (default 30)")
+    p.add_argument(
+        "--trials", type=trials_type, default=30, help="online trials, 5-10000 (default 30)"
+    )
     p.add_argument(
         "--learner",
         choices=LEARNERS.names(),
@@ -33,7 +210,7 @@ def add_learning(p: argparse.ArgumentParser) -> None:
 def add_source_trials(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--source-trials",
-        type=int,
+        type=source_trials_type,
         default=15,
         help="scratch trials of the source whose samples are transferred (default 15: 12600)",
     )
@@ -48,17 +225,17 @@ def add_cache(p: argparse.ArgumentParser) -> None:
 
 
 def add_seed_out(p: argparse.ArgumentParser, default_out: str) -> None:
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed_type, default=0, help="random seed >= 0 (default 0)")
     p.add_argument("--out", default=default_out, help=f"output folder (default {default_out})")
 
 
 def check_trials(args: argparse.Namespace) -> None:
     from interrobot.experiments.metrics import LAST_TRIALS
 
-    if args.trials < LAST_TRIALS:
+    if not LAST_TRIALS <= args.trials <= 10_000:
         raise InvalidParameterError(
-            f"--trials must be >= {LAST_TRIALS}, got {args.trials}: the convergence threshold "
-            f"is the median of the last {LAST_TRIALS} scratch trials"
+            f"--trials must be in [{LAST_TRIALS}, 10000], got {args.trials}: the convergence "
+            f"threshold is the median of the last {LAST_TRIALS} scratch trials"
         )
 
 
@@ -92,6 +269,9 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     """What ``learn`` and ``transfer`` share: the run with a bar, its scratch baseline, and
     metrics.csv, learning_curve.png, config.json and the learner file in ``args.out``.
 
+    The trained learner is kept in the store beside the run's record (``learners/KEY.EXT``) and
+    copied to ``args.out`` on every invocation with config.json, so the two always describe the
+    same run; a learner file of another learner kind left there is removed.
     ``extra_fn(store, record) -> dict`` adds fields to config.json.
     """
     from interrobot.experiments.run_summary import describe, write_run_outputs
@@ -99,20 +279,28 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     from interrobot.experiments.store import Store
     from interrobot.learners import LEARNERS
 
+    prepare_out(args.out)
+    prepare_out(args.cache, "--cache")
     store = Store(args.cache or args.out)
+    file_name = LEARNERS.get(spec.learner).file_name
+    kept = store.learner_path(spec)
+    record = run_with_bar(store, spec, desc, kept)
     os.makedirs(args.out, exist_ok=True)
-    learner_path = os.path.join(args.out, LEARNERS.get(spec.learner).file_name)
-    record = run_with_bar(store, spec, desc, learner_path)
     scratch = (
         record
         if spec.init == BASELINE
         else run_with_bar(store, spec.scratch(), f"{spec.target} star {spec.star} scratch baseline")
     )
     extra = extra_fn(store, record) if extra_fn is not None else None
+    # A learner file of another kind (registered, or a plugin's learner.*) is not this run's.
+    others = {LEARNERS.get(n).file_name for n in LEARNERS.names()}
+    others |= {f for f in os.listdir(args.out) if f.startswith("learner.") and ".tmp-" not in f}
+    for other in others - {file_name}:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(os.path.join(args.out, other))
     summary = write_run_outputs(args.out, spec, record, scratch, extra)
+    with atomic_path(os.path.join(args.out, file_name)) as tmp:
+        shutil.copyfile(kept, tmp)
     print(describe(spec, summary))
-    print(
-        f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, "
-        f"{os.path.basename(learner_path)}"
-    )
+    print(f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, {file_name}")
     return summary

@@ -13,6 +13,7 @@ from interrobot.commands._common import (
     add_source_trials,
     add_star,
     check_trials,
+    latent_dim_type,
     learn_and_report,
 )
 
@@ -40,7 +41,9 @@ def add_parser(sub) -> None:
         default="pa",
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
-    p.add_argument("--latent-dim", type=int, default=16, help="latent dimension d (default 16)")
+    p.add_argument(
+        "--latent-dim", type=latent_dim_type, default=16, help="latent dimension d (default 16)"
+    )
     add_source_trials(p)
     add_learning(p)
     add_seed_out(p, "results/transfer")
@@ -63,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         n_source_trials=args.source_trials,
         learner=args.learner,
     )
+    _check_latent_dim(spec)  # before the progress bar and any simulation
     desc = f"{args.target} star {args.star} {spec.init} from {args.source}"
     summary = learn_and_report(
         args, spec, desc, lambda store, record: _map_outputs(args, spec, store)
@@ -73,6 +77,16 @@ def run(args: argparse.Namespace) -> int:
         + (f"; LPA clusters: {summary['lpa_n_clusters']}" if "lpa_n_clusters" in summary else "")
     )
     return 0
+
+
+def _check_latent_dim(spec) -> None:
+    from interrobot.robots import get_spec, load_robot
+    from interrobot.transfer.base import resolve_latent_dim
+
+    get_spec(spec.source)
+    resolve_latent_dim(
+        spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof
+    )
 
 
 def _map_outputs(args, spec, store) -> dict:
