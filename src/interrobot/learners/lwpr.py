@@ -91,10 +91,11 @@ class LWPR(RegressorMixin, BaseEstimator):
             expected range of each input.
         norm_out: Output scale(s): the model sees y / norm_out; > 0, scalar or (n_outputs,).
         kernel: "gaussian" or "bisquare".
-        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "full" (the paper's,
-            with the H and R memory traces and the reference library's error statistics) or
-            "leading" (the sample's own term only; this package's default before 0.1.0's
-            release). See docs/lwpr.md.
+        dist_gradient: Gradient of the leave-one-out cost used to adapt D: "leading" (the
+            sample's own term only; the default: stable in the closed loop) or "full" (the
+            paper's, with the H and R memory traces and the reference library's error
+            statistics: better on cross 2D, but late single-trial error spikes in the closed
+            loop, docs/lwpr.md). See docs/lwpr.md.
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -131,7 +132,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         kernel: str = "gaussian",
-        dist_gradient: str = "full",
+        dist_gradient: str = "leading",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
