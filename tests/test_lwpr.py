@@ -51,7 +51,7 @@ REF_CASES = [
     dict(n_in=3, n_out=2, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
     dict(n_in=1, n_out=1, norm_in=0.5, norm_out=2.0),
 ]
-# Every configuration again with the leading-term metric gradient (the default is "full").
+# Every configuration again with the leading-term metric gradient (the package default).
 REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("update_D", True)]
 
 
@@ -60,6 +60,7 @@ REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("upda
 )
 def test_matches_reference(case):
     case = dict(case)
+    case.setdefault("dist_gradient", "full")  # the base cases are the paper's full gradient
     n_in, n_out = case.pop("n_in"), case.pop("n_out")
     norm_in, norm_out = case.pop("norm_in", 1.0), case.pop("norm_out", 1.0)
     X, Y = _stream(n_in, n_out, 400, seed=n_in + 10 * n_out)
@@ -114,17 +115,20 @@ def test_matches_reference(case):
 def test_reference_case_exercises_the_features():
     """The reference cases must really meet metric updates, new projections and pruning."""
     X, Y = _stream(3, 2, 400, seed=23)
-    m = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, meta=True, w_gen=0.2, w_prune=0.4)
+    full = dict(dist_gradient="full")  # as the base reference cases
+    m = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, meta=True, w_gen=0.2, w_prune=0.4,
+             **full)  # fmt: skip
     m.fit(X, Y)
     assert m.n_pruned_.sum() > 0
-    b = LWPR(init_D=20.0, init_alpha=100.0, w_gen=0.3, w_prune=0.5, kernel="bisquare").fit(X, Y)
+    b = LWPR(init_D=20.0, init_alpha=100.0, w_gen=0.3, w_prune=0.5, kernel="bisquare", **full)
+    b.fit(X, Y)
     assert b.n_pruned_.sum() > 0
     rfs = m.receptive_fields(0)
     assert any(rf["nreg"] > 2 for rf in rfs)
     assert any(not np.allclose(rf["D"], 20.0 * np.eye(3)) for rf in rfs)
     assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rfs)  # full metric really off-diagonal
     # The full gradient's traces are really in use, and the two forms really differ.
-    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False).fit(X, Y)
+    f = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, **full).fit(X, Y)
     frfs = f.receptive_fields(0)
     assert sum(np.any(rf["H"] != 0) and np.any(rf["R"] != 0) for rf in frfs) >= 2
     lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="leading")
@@ -720,8 +724,9 @@ def test_module_docstring_example():
 
 
 def test_cross_2d_benchmark():
-    """The LWPR docs' benchmark: 500 noisy points x 20 epochs; mean nMSE over 5 seeds <= 0.04
-    (the reference library: 0.038), no seed above 0.06, 35-60 RFs."""
+    """The LWPR docs' benchmark with the paper's full metric gradient: 500 noisy points x 20
+    epochs; mean nMSE over 5 seeds <= 0.04 (the reference library: 0.038), no seed above 0.06,
+    35-60 RFs."""
     g = np.linspace(-1, 1, 41)
     grid = np.array(np.meshgrid(g, g)).reshape(2, -1).T
     truth = cross2d(grid)
@@ -730,7 +735,7 @@ def test_cross_2d_benchmark():
         rng = np.random.default_rng(seed)
         X = rng.uniform(-1, 1, size=(500, 2))
         y = cross2d(X) + rng.normal(0, 0.1, size=500)
-        m = LWPR(init_D=50.0, init_alpha=250.0, w_gen=0.2)
+        m = LWPR(init_D=50.0, init_alpha=250.0, w_gen=0.2, dist_gradient="full")
         for _ in range(20):
             order = rng.permutation(500)
             m.partial_fit(X[order], y[order])
