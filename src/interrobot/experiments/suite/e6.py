@@ -238,7 +238,7 @@ EXPERIMENTS.add(
     ),
 )
 #: Chosen on seeds 0-4 by scripts/select_transfer.py (E6-select); reported on seeds 5-9.
-CHOSEN = ("transfer-ridge",)
+CHOSEN = ("transfer-ridge-s0.3",)
 EXPERIMENTS.add(
     "E6",
     Experiment(
