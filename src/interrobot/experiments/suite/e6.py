@@ -221,53 +221,37 @@ def claims(groups, exp: Experiment) -> list[dict]:
 
 #: The candidates, compared on seeds 0-4 by the rule of docs/protocol.md (E6-select).
 CANDIDATES = ("transfer-ridge", "transfer-ridge-last5", "transfer-ridge-s0.3", "transfer-pa-s0.3")
-EXPERIMENTS.add(
-    "E6-select",
-    Experiment(
-        name="E6-select",
-        title="choosing the transfer method beyond the paper (seeds 0-4 only)",
-        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
-        stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa", *CANDIDATES, "transfer-ridge-multi"),
-        latent_dims=(16,),
-        claim="beyond the paper: a new robot should need half the robot time (issue 15)",
-        claims=claims,
-        report=report,
-        in_sensitivity=False,
-        in_default=False,
-    ),
-)
+E1_PAIRS = (("pincher", "youbot"), ("youbot", "pincher"))
+GOAL_CLAIM = "beyond the paper: a new robot should need half the robot time (issue 15)"
+
+
+def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str) -> None:
+    """Register one experiment of this family: scratch, random and the paper's transfer beside
+    ``methods``, analysed by this module, run by name only."""
+    EXPERIMENTS.add(
+        name,
+        Experiment(
+            name=name,
+            title=title,
+            pairs=pairs,
+            stars=("1", "2"),
+            inits=("scratch", "random", "transfer-pa", *methods),
+            latent_dims=(d,),
+            claim=paper,
+            claims=claims,
+            report=report,
+            in_sensitivity=False,
+            in_default=False,
+        ),
+    )
+
+
+_add("E6-select", "choosing the transfer method beyond the paper (seeds 0-4 only)", E1_PAIRS,
+     (*CANDIDATES, "transfer-ridge-multi"), 16, GOAL_CLAIM)  # fmt: skip
 #: Chosen on seeds 0-4 by scripts/select_transfer.py (E6-select); reported on seeds 5-9.
 CHOSEN = ("transfer-ridge-s0.3",)
-EXPERIMENTS.add(
-    "E6",
-    Experiment(
-        name="E6",
-        title="the chosen transfer method against the paper's, youbot <-> pincher, d = 16",
-        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
-        stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa", *CHOSEN),
-        latent_dims=(16,),
-        claim="beyond the paper: a new robot should need half the robot time (issue 15)",
-        claims=claims,
-        report=report,
-        in_sensitivity=False,
-        in_default=False,
-    ),
-)
-EXPERIMENTS.add(
-    "E6b",
-    Experiment(
-        name="E6b",
-        title="transfer methods beyond the paper, youbot <-> arm3, d = 7",
-        pairs=(("arm3", "youbot"), ("youbot", "arm3")),
-        stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa", *CHOSEN),
-        latent_dims=(7,),
-        claim="beyond the paper: the same methods between more different arms",
-        claims=claims,
-        report=report,
-        in_sensitivity=False,
-        in_default=False,
-    ),
-)
+_add("E6", "the chosen transfer method against the paper's, youbot <-> pincher, d = 16",
+     E1_PAIRS, CHOSEN, 16, GOAL_CLAIM)  # fmt: skip
+_add("E6b", "transfer methods beyond the paper, youbot <-> arm3, d = 7",
+     (("arm3", "youbot"), ("youbot", "arm3")), CHOSEN, 7,
+     "beyond the paper: the same methods between more different arms")  # fmt: skip
