@@ -153,14 +153,13 @@ FILES = [
             ["correspond", "youbot", "planar2", "--out", f"{ROOT}/x"],
             [*TRANSFER, "--out", f"{ROOT}/x"],
             ["reproduce", "--out", f"{ROOT}/x"],
-            ["setup", ARM6, "--ee-site", "ee", "--out", f"{ROOT}/x"],
-            ["render", "planar2", "trial.npz", "--out", f"{ROOT}/x"],
         )
     ),
+    (["setup", ARM6, "--ee-site", "ee", "--out", f"{ROOT}/a.toml"],
+     _ours(f"--out {ROOT}/a.toml: cannot write in {ROOT} (Permission denied)")),
+    (["render", "planar2", "trial.npz", "--out", f"{ROOT}/v.mp4"],
+     _ours(f"--out {ROOT}/v.mp4: cannot write in {ROOT} (Permission denied)")),
 ]
-# setup and render check their file's suffix first.
-FILES[-2] = (FILES[-2][0], _ours(f"--out must be a .toml file, got '{ROOT}/x'"))
-FILES[-1] = (FILES[-1][0], _ours(f"--out must end in .mp4, got '{ROOT}/x'"))
 
 # Item 8: numbers.
 NUMBERS = [
