@@ -111,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
         wall_time=wall,
         seeds=seeds,
         n_computed=n_computed,
+        learner=args.learner,
     )
     print(f"done in {wall / 60:.1f} min; report: {report}")
     return 0

@@ -77,7 +77,7 @@ def latent_sweep_rows(groups: Groups, experiment: Experiment) -> list[dict]:
     scratch = scratch_group(groups, target, star, experiment.planar)
     rows = []
     for d in experiment.latent_dims:
-        g = groups.get((target, star, init, source, d, experiment.planar))
+        g = find_group(groups, target, star, init, experiment.planar, source, d)
         if g is None:
             continue
         m, sd, n_fail = mean_trials(convergence(g, scratch), g.n_trials)

@@ -1,5 +1,7 @@
-"""Run records grouped into cells — (target, star, init, source, d, planar) over seeds — and the
-convergence of each cell against its scratch baseline. Tables, figures and claims read these."""
+"""Run records grouped into cells — (target, star, init, source, d, planar, learner) over seeds —
+and the convergence of each cell against its scratch baseline (the same learner's). Tables,
+figures and claims read these; a lookup that names no learner gets the paper's where a grid holds
+several (so the paper's experiments read the same cells beside E7's)."""
 
 from __future__ import annotations
 
@@ -8,13 +10,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from interrobot.experiments.metrics import convergence_threshold, trials_to_converge
+from interrobot.experiments.runs import PAPER_LEARNER
 
 Groups = dict[tuple, "Group"]
 
 
 @dataclass
 class Group:
-    """The runs of one (target, star, init, source, d, planar) cell over seeds."""
+    """The runs of one (target, star, init, source, d, planar, learner) cell over seeds."""
 
     target: str
     star: str
@@ -22,6 +25,7 @@ class Group:
     source: str | None
     latent_dim: int | None
     planar: bool
+    learner: str
     records: list[dict]
 
     @property
@@ -46,30 +50,42 @@ def group_records(records: list[dict]) -> Groups:
     groups: Groups = {}
     for r in records:
         s = r["spec"]
-        key = (s["target"], s["star"], s["init"], s["source"], s["latent_dim"], s["planar"])
+        key = (s["target"], s["star"], s["init"], s["source"], s["latent_dim"], s["planar"],
+               s.get("learner", PAPER_LEARNER))  # fmt: skip
         if key not in groups:
             groups[key] = Group(*key, records=[])
         groups[key].records.append(r)
     return groups
 
 
-def scratch_group(groups: Groups, target: str, star: str, planar: bool) -> Group:
+def scratch_group(
+    groups: Groups, target: str, star: str, planar: bool, learner: str | None = None
+) -> Group:
+    """The scratch cell of (target, star) of ``learner`` (None: as :func:`find_group`)."""
     from interrobot.experiments.runs import BASELINE
 
-    return groups[(target, star, BASELINE, None, None, planar)]
+    g = find_group(groups, target, star, BASELINE, planar, learner=learner)
+    if g is None:
+        raise KeyError((target, star, BASELINE, planar, learner))
+    return g
 
 
-def find_group(groups: Groups, target, star, init, planar=False, source=None, d=None):
-    """The cell of (target, star, init); ``source`` and ``d`` narrow transfer cells (None: any).
+def find_group(groups: Groups, target, star, init, planar=False, source=None, d=None, learner=None):
+    """The cell of (target, star, init); ``source`` and ``d`` narrow transfer cells and
+    ``learner`` the learner (None: any, the paper's first where the grid holds several).
     Returns None when the grid has no such cell."""
+    found = None
     for g in groups.values():
         if (
             (g.target, g.star, g.init, g.planar) == (target, star, init, planar)
             and (source is None or g.source == source)
             and (d is None or g.latent_dim == d)
+            and (learner is None or g.learner == learner)
         ):
-            return g
-    return None
+            if learner is not None or g.learner == PAPER_LEARNER:
+                return g
+            found = found or g
+    return found
 
 
 def convergence(group: Group, scratch: Group, factor: float = 1.1) -> list[int | None]:
@@ -80,7 +96,7 @@ def convergence(group: Group, scratch: Group, factor: float = 1.1) -> list[int |
 
 def trials_per_seed(groups: Groups, group: Group, factor: float = 1.1) -> np.ndarray:
     """Trials to converge per seed, a run that did not converge counting its number of trials."""
-    scratch = scratch_group(groups, group.target, group.star, group.planar)
+    scratch = scratch_group(groups, group.target, group.star, group.planar, group.learner)
     conv = convergence(group, scratch, factor)
     return np.array([group.n_trials if c is None else c for c in conv], dtype=float)
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from interrobot.exceptions import InvalidParameterError
 from interrobot.experiments.inits import INITS
-from interrobot.experiments.runs import BASELINE, RunSpec
+from interrobot.experiments.runs import BASELINE, PAPER_LEARNER, RunSpec
 from interrobot.registry import Registry
 
 #: ``claims(groups, experiment) -> list of {"claim", "paper", "measured", "verdict"}``.
@@ -52,6 +52,9 @@ class Experiment:
     report: Writes its tables and figures and returns its report section.
     in_sensitivity: Its cells take part in the threshold-sensitivity table (a sweep does not).
     options: Settings its analysis reads (which target and star Fig. 6 shows, ...).
+    learners: Registered learners the experiment compares (E7): ``runs`` yields the grid once
+        for each and ignores its ``learner`` argument. Empty (the paper's experiments): the one
+        learner of the ``reproduce`` call.
     """
 
     name: str
@@ -68,6 +71,7 @@ class Experiment:
     report: ReportFn = _standard_report
     in_sensitivity: bool = True
     options: dict = field(default_factory=dict)
+    learners: tuple[str, ...] = ()
 
     def runs(
         self,
@@ -76,25 +80,35 @@ class Experiment:
         quick: bool = False,
         n_trials: int = 30,
         n_source_trials: int = 15,
-        learner: str = "lwpr",
+        learner: str = PAPER_LEARNER,
     ) -> list[RunSpec]:
-        """Every run of the grid (a deterministic initialisation runs once, with seed 0)."""
+        """Every run of the grid (a deterministic initialisation runs once, with seed 0), for
+        each of the experiment's own ``learners`` if it declares them, else for ``learner``."""
         pairs = self.quick_pairs if quick and self.quick_pairs else self.pairs
         specs: list[RunSpec] = []
-        for source, target in pairs:
-            for star in self.stars:
-                common = dict(
-                    target=target,
-                    star=star,
-                    n_trials=n_trials,
-                    planar=self.planar,
-                    learner=learner,
-                    n_source_trials=n_source_trials,
-                )
-                specs.append(RunSpec(init=BASELINE, **common).scratch())
-                for init in self.inits:
-                    specs += self._init_runs(init, seeds, source, common)
+        for name in self.learners or (learner,):
+            for source, target in pairs:
+                for star in self.stars:
+                    common = dict(
+                        target=target,
+                        star=star,
+                        n_trials=n_trials,
+                        planar=self.planar,
+                        learner=name,
+                        n_source_trials=n_source_trials,
+                    )
+                    specs.append(RunSpec(init=BASELINE, **common).scratch())
+                    for init in self.inits:
+                        specs += self._init_runs(init, seeds, source, common)
         return list(dict.fromkeys(specs))  # the same scratch run may come from two pairs
+
+    def own_groups(self, groups: dict, learner: str | None = None) -> dict:
+        """The cells of ``groups`` whose learner the experiment reads: its own ``learners``, else
+        the call's ``learner`` (None: every cell, as before learners were declared)."""
+        names = self.learners or ((learner,) if learner is not None else ())
+        if not names:
+            return groups
+        return {k: g for k, g in groups.items() if g.learner in names}
 
     def _init_runs(self, init: str, seeds, source: str, common: dict) -> list[RunSpec]:
         entry = INITS.get(init)

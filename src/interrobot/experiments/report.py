@@ -52,9 +52,12 @@ def standard_sections(ctx: ReportContext, exp: Experiment) -> tuple[list[str], l
     return lines, rows
 
 
-def judge_claims(groups: Groups, experiments: list[Experiment]) -> list[dict]:
-    """Every claim of the experiments, judged on the grouped records."""
-    return [c for exp in experiments for c in exp.claims(groups, exp)]
+def judge_claims(
+    groups: Groups, experiments: list[Experiment], learner: str | None = None
+) -> list[dict]:
+    """Every claim of the experiments, judged on the grouped records (each on the cells of its
+    learners: :meth:`Experiment.own_groups`)."""
+    return [c for exp in experiments for c in exp.claims(exp.own_groups(groups, learner), exp)]
 
 
 def compute_time(records: list[dict]) -> float:
@@ -73,9 +76,11 @@ def write_report(
     wall_time: float,
     seeds: tuple[int, ...],
     n_computed: int | None = None,
+    learner: str | None = None,
 ) -> str:
     """Tables (Markdown and CSV), figures, ``summary.json`` and ``report.md`` into ``out``;
-    returns the report's path."""
+    returns the report's path. ``learner``: the learner of the call's grid, which the
+    experiments that declare no learners of their own read (None: every learner's cells)."""
     from interrobot.experiments.tables import sensitivity_table
 
     os.makedirs(out, exist_ok=True)
@@ -90,12 +95,13 @@ def write_report(
     }
     sections = []
     for exp in experiments:
-        lines, summary[exp.name] = exp.report(ctx, exp)
+        own = ReportContext(store, exp.own_groups(ctx.groups, learner), out)
+        lines, summary[exp.name] = exp.report(own, exp)
         sections.append(
             "\n".join([f"## {exp.name}: {exp.title}", "", f"Paper: {exp.claim}.", "", *lines])
         )
-    claims = judge_claims(ctx.groups, experiments)
-    sens_rows, sens_md = sensitivity_table(ctx.groups, experiments)
+    claims = judge_claims(ctx.groups, experiments, learner)
+    sens_rows, sens_md = sensitivity_table(ctx.groups, experiments, learner)
     write_csv(os.path.join(out, "threshold_sensitivity.csv"), sens_rows)
     summary["claims"] = claims
     write_json(os.path.join(out, "summary.json"), summary)

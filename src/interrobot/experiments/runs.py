@@ -26,8 +26,10 @@ from interrobot.storage import write_record
 
 #: The initialisation every other is compared with: its runs set the convergence threshold.
 BASELINE = "scratch"
+#: The paper's learner: the report's cells default to it where a grid holds several learners.
+PAPER_LEARNER = "lwpr"
 
-__all__ = ["BASELINE", "RunSpec", "Store", "run", "scratch_spec"]
+__all__ = ["BASELINE", "PAPER_LEARNER", "RunSpec", "Store", "run", "scratch_spec"]
 
 
 @dataclass(frozen=True)

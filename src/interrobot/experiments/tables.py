@@ -89,7 +89,8 @@ def _table_ii_row(groups, experiment, target, init, cells, times, sav) -> dict:
     trials = []
     for g in cells:
         m, sd, n_fail = mean_trials(
-            convergence(g, scratch_group(groups, target, g.star, experiment.planar)), g.n_trials
+            convergence(g, scratch_group(groups, target, g.star, experiment.planar, g.learner)),
+            g.n_trials,
         )
         trials.append(fmt_trials(m, sd, n_fail, n_seeds))
     paper = experiment.paper_table.get(target, {}).get(
@@ -160,7 +161,7 @@ def detail_table(groups: Groups, experiment: Experiment) -> tuple[list[dict], st
 
 
 def _detail_row(groups: Groups, g: Group) -> tuple[dict, list[str]]:
-    scratch = scratch_group(groups, g.target, g.star, g.planar)
+    scratch = scratch_group(groups, g.target, g.star, g.planar, g.learner)
     m, sd, n_fail = mean_trials(convergence(g, scratch), g.n_trials)
     theta = convergence_threshold(scratch.errors[0])
     # Secondary: the first trial at or below θ, whether or not later trials stay there.
@@ -204,10 +205,18 @@ def _detail_row(groups: Groups, g: Group) -> tuple[dict, list[str]]:
     return row, cells
 
 
-def sensitivity_table(groups: Groups, experiments: list[Experiment]) -> tuple[list[dict], str]:
+def sensitivity_table(
+    groups: Groups, experiments: list[Experiment], learner: str | None = None
+) -> tuple[list[dict], str]:
     """Trials to converge (mean over seeds) for each threshold factor, over the cells of the
-    experiments that take part (a latent-dimension sweep does not)."""
-    wanted = {id(g) for e in experiments if e.in_sensitivity for g in experiment_cells(groups, e)}
+    experiments that take part (a latent-dimension sweep does not), each experiment's of its
+    learners (:meth:`Experiment.own_groups`)."""
+    wanted = {
+        id(g)
+        for e in experiments
+        if e.in_sensitivity
+        for g in experiment_cells(e.own_groups(groups, learner), e)
+    }
     rows, md = (
         [],
         [
@@ -220,7 +229,7 @@ def sensitivity_table(groups: Groups, experiments: list[Experiment]) -> tuple[li
     for _, g in sorted(groups.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
         if id(g) not in wanted:
             continue
-        scratch = scratch_group(groups, g.target, g.star, g.planar)
+        scratch = scratch_group(groups, g.target, g.star, g.planar, g.learner)
         row = {"target": g.target, "star": g.star, "init": g.init, "source": g.source}
         row["planar"] = g.planar
         cells = []

@@ -1,0 +1,312 @@
+"""E7: learners × initialisations on E1's pairs (issue 12): does the paper's finding — transfer
+speeds up learning — hold beyond LWPR, and which learner should a user pick?
+
+Every registered learner of the comparison (``learners``) learns youbot ↔ pincher, both stars,
+from scratch, from random babbling and from the paper's transfer (PCA + PA, d = 16), with its
+registered default hyper-parameters. Trials to converge are judged against the same learner's
+scratch plateau (θ = 1.1 × median of its last 5 scratch trials, PROTOCOL.md section 4) and, to
+compare learners, against LWPR's θ; the errors themselves are absolute.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from interrobot.experiments.claims import claim, fmt_pct
+from interrobot.experiments.groups import (
+    Group,
+    convergence,
+    find_group,
+    fmt_pm,
+    fmt_trials,
+    mean_trials,
+    scratch_group,
+    trials_per_seed,
+)
+from interrobot.experiments.metrics import (
+    convergence_threshold,
+    saving,
+    training_time,
+    trials_to_converge,
+)
+from interrobot.experiments.registry import EXPERIMENTS, Experiment
+from interrobot.experiments.runs import PAPER_LEARNER
+from interrobot.learners import LEARNERS
+from interrobot.storage import write_csv
+
+
+def _targets(exp: Experiment) -> list[str]:
+    return list(dict.fromkeys(t for _, t in exp.pairs))
+
+
+def _source(exp: Experiment, target: str) -> str:
+    return next(s for s, t in exp.pairs if t == target)
+
+
+def _cell(groups, exp: Experiment, learner: str, target: str, star: str, init: str):
+    from interrobot.experiments.inits import INITS
+
+    if INITS.get(init).needs_source:
+        return find_group(groups, target, star, init, exp.planar, _source(exp, target),
+                          exp.latent_dims[0], learner=learner)  # fmt: skip
+    return find_group(groups, target, star, init, exp.planar, learner=learner)
+
+
+def _cells(groups, exp: Experiment):
+    """(learner, target, star, init, group) of every cell the grid ran, in table order."""
+    for learner in exp.learners:
+        for target in _targets(exp):
+            for star in exp.stars:
+                for init in exp.inits:
+                    g = _cell(groups, exp, learner, target, star, init)
+                    if g is not None:
+                        yield learner, target, star, init, g
+
+
+def _wall_per_trial(g: Group) -> float:
+    """Mean wall time of one online trial [s] over the cell's runs (the records' own times)."""
+    return float(np.mean([t["wall_time"] for r in g.records for t in r["trials"]]))
+
+
+def _row(groups, exp: Experiment, learner, target, star, init, g: Group) -> dict:
+    n = len(g.records)
+    own = scratch_group(groups, target, star, exp.planar, learner)
+    paper = scratch_group(groups, target, star, exp.planar, PAPER_LEARNER)
+    theta_paper = convergence_threshold(paper.errors[0])
+    m, sd, n_fail = mean_trials(convergence(g, own), g.n_trials)
+    mp, sdp, n_failp = mean_trials([trials_to_converge(e, theta_paper) for e in g.errors],
+                                   g.n_trials)  # fmt: skip
+    e = g.errors * 1e3
+    summed = e.sum(axis=1)
+    return {
+        "learner": learner,
+        "target": target,
+        "star": star,
+        "init": init,
+        "seeds": n,
+        "trials_mean": m,
+        "trials_sd": sd,
+        "not_converged": n_fail,
+        "trials_to_lwpr_theta_mean": mp,
+        "trials_to_lwpr_theta_sd": sdp,
+        "not_reaching_lwpr_theta": n_failp,
+        "summed_error_mm_mean": float(summed.mean()),
+        "summed_error_mm_sd": float(summed.std()),
+        "first_error_mm": float(e[:, 0].mean()),
+        "first_error_sd_mm": float(e[:, 0].std()),
+        "final_error_mm": float(e[:, -1].mean()),
+        "final_error_sd_mm": float(e[:, -1].std()),
+        "wall_per_trial_s": _wall_per_trial(g),
+        "trial_length_s": g.trial_length,
+        "init_wall_time_s": float(np.mean([r["init_wall_time"] for r in g.records])),
+        "_md": [
+            LEARNERS.get(learner).label,
+            target,
+            star,
+            _label(init),
+            fmt_trials(m, sd, n_fail, n),
+            fmt_trials(mp, sdp, n_failp, n),
+            fmt_pm(summed, n),
+            fmt_pm(e[:, 0], n),
+            fmt_pm(e[:, -1], n),
+            f"{_wall_per_trial(g):.2f}",
+            f"{float(np.mean([r['init_wall_time'] for r in g.records])):.1f}",
+        ],
+    }
+
+
+def _label(init: str) -> str:
+    from interrobot.experiments.inits import INITS
+
+    return INITS.get(init).label
+
+
+def _savings(groups, exp: Experiment) -> list[str]:
+    """Training time saving vs the same learner's scratch over both stars (Table II's rule)."""
+    lines = [
+        "| learner | target | init | total time [s] | saving vs the learner's scratch |",
+        "|---|---|---|---|---|",
+    ]
+    for learner in exp.learners:
+        for target in _targets(exp):
+            scratch_time = None
+            for init in exp.inits:
+                cells = [_cell(groups, exp, learner, target, s, init) for s in exp.stars]
+                if any(c is None for c in cells):
+                    continue
+                times = training_time([trials_per_seed(groups, c) for c in cells],
+                                      cells[0].trial_length, cells[0].babbling_time)  # fmt: skip
+                if init == "scratch":
+                    scratch_time = times.mean()
+                    sav = "–"
+                else:
+                    sav = "–" if scratch_time is None else fmt_pct(saving(times, scratch_time))
+                lines.append(
+                    f"| {LEARNERS.get(learner).label} | {target} | {_label(init)} | "
+                    f"{times.mean():.1f} ± {times.std():.1f} | {sav} |"
+                )
+    return lines
+
+
+def learning_figure(groups, exp: Experiment, out: str) -> str | None:
+    """Learning curves per learner (colour) and initialisation (line style), one panel per
+    (target, star) the grid ran (mean over seeds)."""
+    import matplotlib.pyplot as plt
+
+    from interrobot.plotting import save_figure
+
+    panels = [
+        (t, s)
+        for t in _targets(exp)
+        for s in exp.stars
+        if any(_cell(groups, exp, lr, t, s, "scratch") for lr in exp.learners)
+    ]
+    if not panels:
+        return None
+    styles = ["-", ":", "--", "-."]
+    ncol = min(2, len(panels))
+    nrow = (len(panels) + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.2 * ncol, 4.2 * nrow), squeeze=False)
+    for ax, (target, star) in zip(axes.flat, panels, strict=False):
+        for i, learner in enumerate(exp.learners):
+            for j, init in enumerate(exp.inits):
+                g = _cell(groups, exp, learner, target, star, init)
+                if g is None:
+                    continue
+                e = g.errors * 1e3
+                ax.plot(np.arange(1, e.shape[1] + 1), e.mean(axis=0), color=f"C{i}",
+                        ls=styles[j % len(styles)], lw=1.5,
+                        label=f"{LEARNERS.get(learner).label}, {_label(init)}")  # fmt: skip
+        ax.set_yscale("log")
+        ax.set_xlabel("trial")
+        ax.set_ylabel("end-effector RMS error [mm]")
+        ax.set_title(f"{target}, Star {star}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, ncol=2)
+    for ax in list(axes.flat)[len(panels) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"{exp.name}: learners × initialisations (mean over seeds)")
+    path = os.path.join(out, f"{exp.name}_learning.png")
+    save_figure(fig, path)
+    return path
+
+
+def report(ctx, exp: Experiment):
+    """Per learner: trials to converge, summed error, first and final error, time per trial;
+    the savings; the learning curves."""
+    rows = [_row(ctx.groups, exp, *c) for c in _cells(ctx.groups, exp)]
+    md = [r.pop("_md") for r in rows]
+    write_csv(os.path.join(ctx.out, f"{exp.name}_learners.csv"), rows)
+    lines = [
+        "Hyper-parameters: each learner's registered defaults (chosen on seed 0, "
+        "docs/learners.md). Trials to converge: against the learner's own scratch θ, and "
+        "against LWPR's θ (the same bar for every learner); summed error: Σ over trials of the "
+        "trial's RMS error; s/trial: wall time of one online trial; init: offline "
+        "pre-training (babbling or transfer and the fit) [s].",
+        "",
+        "| learner | target | star | init | trials (own θ) | trials (LWPR's θ) | summed error "
+        "[mm] | trial 1 [mm] | trial 30 [mm] | s/trial | init [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+        *("| " + " | ".join(c) + " |" for c in md),
+        "",
+        "Training time (trials to converge × trial length per star, plus babbling):",
+        "",
+        *_savings(ctx.groups, exp),
+        "",
+    ]
+    fig = learning_figure(ctx.groups, exp, ctx.out)
+    if fig:
+        lines += [f"![{ctx.name(fig)}]({ctx.name(fig)})", ""]
+    return lines, rows
+
+
+def claims(groups, exp: Experiment) -> list[dict]:
+    return [*_not_worse_than_lwpr(groups, exp), *_transfer_helps_first_trial(groups, exp)]
+
+
+def _not_worse_than_lwpr(groups, exp: Experiment) -> list[dict]:
+    """Every (target, star, init) cell where a new learner's mean trial-30 error exceeds
+    LWPR's in the same cell."""
+    new = [lr for lr in exp.learners if lr != PAPER_LEARNER]
+    worse, n_cmp = {lr: [] for lr in new}, 0
+    for learner, target, star, init, g in _cells(groups, exp):
+        if learner == PAPER_LEARNER:
+            continue
+        ref = _cell(groups, exp, PAPER_LEARNER, target, star, init)
+        if ref is None:
+            continue
+        n_cmp += 1
+        e, e_ref = g.errors[:, -1].mean(), ref.errors[:, -1].mean()
+        if e > e_ref:
+            worse[learner].append(
+                f"{target} S{star} {_label(init)} ({e * 1e3:.2f} vs {e_ref * 1e3:.2f} mm)"
+            )
+    if not n_cmp:
+        return []
+    parts = [
+        f"{LEARNERS.get(lr).label} worse on " + ("; ".join(w) if w else "none")
+        for lr, w in worse.items()
+    ]
+    return [
+        claim(
+            "No new learner is worse than LWPR on the trial-30 error of every robot and star",
+            "issue 12 (not in the paper)",
+            "; ".join(parts) + f" (of {n_cmp // max(1, len(new))} cells each)",
+            "reproduced" if not any(worse.values()) else "not reproduced",
+        )
+    ]
+
+
+def _transfer_helps_first_trial(groups, exp: Experiment) -> list[dict]:
+    """Transfer (the experiment's transfer initialisation) starts each learner lower than its
+    own scratch run, on every robot and star."""
+    transfer = next((i for i in exp.inits if i.startswith("transfer-")), None)
+    if transfer is None:
+        return []
+    parts, ok, n = [], True, 0
+    for learner in exp.learners:
+        cells = []
+        for target in _targets(exp):
+            for star in exp.stars:
+                s = _cell(groups, exp, learner, target, star, "scratch")
+                t = _cell(groups, exp, learner, target, star, transfer)
+                if s is None or t is None:
+                    continue
+                e_s, e_t = s.errors[0, 0], t.errors[:, 0].mean()
+                n += 1
+                ok &= e_t < e_s
+                mark = "" if e_t < e_s else " (not lower)"
+                cells.append(f"{target} S{star} {e_s * 1e3:.1f} → {e_t * 1e3:.1f}{mark}")
+        if cells:
+            parts.append(f"{LEARNERS.get(learner).label}: " + ", ".join(cells))
+    if not n:
+        return []
+    return [
+        claim(
+            "Transfer helps each learner's first trial (lower than its scratch first trial)",
+            "Figs. 4-5 for LWPR; issue 12 for the others",
+            "first-trial error scratch → transfer [mm]: " + "; ".join(parts),
+            "reproduced" if ok else "not reproduced",
+        )
+    ]
+
+
+EXPERIMENTS.add(
+    "E7",
+    Experiment(
+        name="E7",
+        title="learners × initialisations: youbot <-> pincher, Star 1 and 2, d = 16",
+        pairs=(("pincher", "youbot"), ("youbot", "pincher")),
+        stars=("1", "2"),
+        inits=("scratch", "random", "transfer-pa"),
+        latent_dims=(16,),
+        claim="(beyond the paper) the paper's findings are for LWPR only; its conclusion asks "
+        "whether they hold for other learners",
+        claims=claims,
+        report=report,
+        in_sensitivity=False,  # its cells are per learner; the sensitivity table is LWPR's
+        learners=("lwpr", "issgpr", "lgp"),
+    ),
+)

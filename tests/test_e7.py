@@ -1,0 +1,126 @@
+"""E7 (learners × initialisations): its grid, its cells beside the paper's experiments', and its
+claims and report on synthetic records with known answers."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from interrobot.experiments.groups import find_group, group_records
+from interrobot.experiments.registry import EXPERIMENTS
+from interrobot.experiments.report import ReportContext, judge_claims
+from interrobot.experiments.tables import table_ii
+
+E7 = EXPERIMENTS["E7"]
+E1 = EXPERIMENTS["E1"]
+
+
+def _record(target, star, init, errors, learner, seed=0, source=None, d=None):
+    return {
+        "spec": {
+            "target": target,
+            "star": star,
+            "init": init,
+            "seed": seed,
+            "source": source,
+            "latent_dim": d,
+            "planar": False,
+            "learner": learner,
+        },
+        "trials": [{"ee_rms": e, "peak_torque_ratio": 0.1, "wall_time": 0.5} for e in errors],
+        "trial_length": 8.4,
+        "babbling_time": 0.0 if init == "scratch" else 14.4,
+        "init_wall_time": 1.0,
+    }
+
+
+def _curve(converge_at, n=30, start=0.02, floor=0.001):
+    e = np.full(n, start)
+    e[converge_at - 1 :] = floor
+    return list(e)
+
+
+def _records(learner, scratch_at=20, transfer_at=4, floor=0.001, first=0.02, inits=None):
+    recs = []
+    for target, source in (("youbot", "pincher"), ("pincher", "youbot")):
+        for star in ("1", "2"):
+            recs.append(_record(target, star, "scratch", _curve(scratch_at, floor=floor), learner))
+            for seed in (5, 6):
+                recs.append(
+                    _record(target, star, "random", _curve(15, floor=floor), learner, seed)
+                )
+                for init in inits or ("transfer-pa", "transfer-lpa"):
+                    e = _curve(transfer_at, floor=floor, start=first)
+                    recs.append(_record(target, star, init, e, learner, seed, source, 16))
+    return recs
+
+
+def test_e7_grid_is_each_learner_s_e1_grid():
+    specs = E7.runs((5, 6), learner="ignored-by-e7")
+    assert {s.learner for s in specs} == set(E7.learners)
+    for learner in E7.learners:
+        mine = [s for s in specs if s.learner == learner]
+        # 4 scratch + 2 seeds x 4 (target, star) x (random, transfer-pa)
+        assert len(mine) == 4 + 2 * 4 * 2
+        assert {s.init for s in mine} == {"scratch", "random", "transfer-pa"}
+        assert {s.seed for s in mine if s.init != "scratch"} == {5, 6}
+    assert len({s.key for s in specs}) == len(specs)
+
+
+def test_paper_experiments_read_their_own_learner_beside_e7_cells():
+    lwpr = _records("lwpr")
+    other = _records("issgpr", scratch_at=3, transfer_at=2, floor=0.0005)
+    alone = judge_claims(group_records(lwpr), [E1])
+    mixed = group_records(other + lwpr)  # the other learner's cells come first
+    assert judge_claims(mixed, [E1], "lwpr") == alone
+    assert judge_claims(mixed, [E1]) == alone  # no learner named: the paper's
+    assert table_ii(E1.own_groups(mixed, "lwpr"), E1)[1] == table_ii(group_records(lwpr), E1)[1]
+    # a grid of one other learner (reproduce --learner issgpr) reads that learner
+    assert judge_claims(mixed, [E1], "issgpr") == judge_claims(group_records(other), [E1])
+    g = find_group(mixed, "youbot", "1", "scratch", learner="issgpr")
+    assert g.learner == "issgpr" and g.errors[0, -1] == 0.0005
+
+
+def test_e7_claims_name_where_a_learner_is_worse_than_lwpr():
+    recs = _records("lwpr", inits=("transfer-pa",))
+    recs += _records("issgpr", floor=0.0005, inits=("transfer-pa",))
+    # LGP ends higher than LWPR everywhere and transfer does not lower its first trial
+    recs += _records("lgp", floor=0.003, first=0.05, inits=("transfer-pa",))
+    claims = {c["claim"]: c for c in judge_claims(group_records(recs), [E7])}
+    worse = claims[
+        "No new learner is worse than LWPR on the trial-30 error of every robot and star"
+    ]
+    assert worse["verdict"] == "not reproduced"
+    assert "I-SSGPR worse on none" in worse["measured"]
+    assert "LGP worse on youbot S1 scratch (3.00 vs 1.00 mm)" in worse["measured"]
+    first = claims["Transfer helps each learner's first trial (lower than its scratch first trial)"]
+    assert first["verdict"] == "not reproduced"
+    assert "youbot S2 20.0 → 50.0 (not lower)" in first["measured"]
+
+    better = _records("lwpr", first=0.01, inits=("transfer-pa",))
+    better += _records("issgpr", floor=0.0005, first=0.01, inits=("transfer-pa",))
+    better += _records("lgp", floor=0.001, first=0.01, inits=("transfer-pa",))
+    verdicts = {c["claim"]: c["verdict"] for c in judge_claims(group_records(better), [E7])}
+    assert set(verdicts.values()) == {"reproduced"}
+
+
+def test_e7_report_tables_and_figure(tmp_path):
+    recs = _records("lwpr", inits=("transfer-pa",))
+    recs += _records("issgpr", scratch_at=3, floor=0.0005, inits=("transfer-pa",))
+    recs += _records("lgp", inits=("transfer-pa",))
+    ctx = ReportContext(None, E7.own_groups(group_records(recs)), str(tmp_path))
+    lines, rows = E7.report(ctx, E7)
+    assert len(rows) == 3 * 4 * 3
+    row = next(
+        r
+        for r in rows
+        if (r["learner"], r["target"], r["star"], r["init"]) == ("issgpr", "youbot", "1", "scratch")
+    )
+    assert row["trials_mean"] == 3  # against its own plateau
+    assert row["trials_to_lwpr_theta_mean"] == 3  # 0.5 mm is below LWPR's 1.1 mm
+    assert row["summed_error_mm_mean"] == 2 * 20 + 28 * 0.5
+    assert row["final_error_mm"] == 0.5 and row["wall_per_trial_s"] == 0.5
+    assert os.path.exists(tmp_path / "E7_learning.png")
+    assert os.path.exists(tmp_path / "E7_learners.csv")
+    assert any("E7_learning.png" in line for line in lines)
