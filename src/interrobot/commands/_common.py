@@ -39,6 +39,18 @@ def add_source_trials(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_video(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--video",
+        nargs="?",
+        const="640x480",
+        default=None,
+        metavar="WxH",
+        help="also render the first and the last trial side by side to first_last.mp4 "
+        "(optional panel size, default 640x480; needs headless OpenGL and imageio-ffmpeg)",
+    )
+
+
 def add_cache(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--cache",
@@ -92,13 +104,17 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     """What ``learn`` and ``transfer`` share: the run with a bar, its scratch baseline, and
     metrics.csv, learning_curve.png, config.json and the learner file in ``args.out``.
 
-    ``extra_fn(store, record) -> dict`` adds fields to config.json.
+    ``extra_fn(store, record) -> dict`` adds fields to config.json. With ``args.video`` (a
+    panel size) also first_last.mp4, the first and the last trial side by side.
     """
+    from interrobot.commands.render import parse_size
     from interrobot.experiments.run_summary import describe, write_run_outputs
     from interrobot.experiments.runs import BASELINE
     from interrobot.experiments.store import Store
     from interrobot.learners import LEARNERS
 
+    video = getattr(args, "video", None)
+    video_size = None if video is None else parse_size(video)  # a bad size fails before the run
     store = Store(args.cache or args.out)
     os.makedirs(args.out, exist_ok=True)
     learner_path = os.path.join(args.out, LEARNERS.get(spec.learner).file_name)
@@ -115,4 +131,9 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
         f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, "
         f"{os.path.basename(learner_path)}"
     )
+    if video_size is not None:
+        from interrobot.experiments.run_summary import render_run_video
+
+        info = render_run_video(store, spec, os.path.join(args.out, "first_last.mp4"), video_size)
+        print(f"wrote {info.path} ({info.n_frames} frames, {info.wall_time:.1f} s)")
     return summary

@@ -10,6 +10,7 @@ from interrobot.commands._common import (
     add_robot,
     add_seed_out,
     add_star,
+    add_video,
     check_trials,
     learn_and_report,
 )
@@ -44,6 +45,7 @@ def add_parser(sub) -> None:
     add_learning(p)
     add_seed_out(p, "results/learn")
     add_cache(p)
+    add_video(p)
     p.set_defaults(func=run)
 
 

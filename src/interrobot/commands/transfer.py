@@ -12,6 +12,7 @@ from interrobot.commands._common import (
     add_seed_out,
     add_source_trials,
     add_star,
+    add_video,
     check_trials,
     learn_and_report,
 )
@@ -45,6 +46,7 @@ def add_parser(sub) -> None:
     add_learning(p)
     add_seed_out(p, "results/transfer")
     add_cache(p)
+    add_video(p)
     p.set_defaults(func=run)
 
 

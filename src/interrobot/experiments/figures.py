@@ -135,22 +135,12 @@ def first_trial_figures(
     on ``target``'s ``star``, and the first joints of the source's experience mapped by the
     first transfer initialisation against the target's own (its scratch run's last trial)."""
     from interrobot.experiments.inits import INITS, transferred_samples
-    from interrobot.experiments.runs import RunSpec
     from interrobot.plotting import plot_first_trials, plot_transferred_joints
 
     source = next(s for s, t in experiment.pairs if t == target)
     d = experiment.latent_dims[0]
     inits = [i for i in experiment.inits if i != "scratch"]
-    logs, specs = {}, {}
-    for init in inits:
-        transfer = INITS.get(init).needs_source
-        g = find_group(groups, target, star, init, experiment.planar,
-                       source if transfer else None, d if transfer else None)  # fmt: skip
-        if g is None:
-            continue
-        spec = RunSpec(**g.records[0]["spec"])
-        specs[init] = spec
-        logs[f"{label(init)} (seed {spec.seed})"] = store.first_log(spec)
+    logs, specs = _first_trial_logs(store, groups, experiment, target, star, inits)
     paths = []
     if logs:
         path = os.path.join(out, "E4_first_trial_paths.png")
@@ -168,3 +158,47 @@ def first_trial_figures(
         plot_transferred_joints(X_real[-per_trial:, :n], X_hat[-per_trial:, :n], path, title=title)
         paths.append(path)
     return paths
+
+
+def _first_trial_logs(store: Store, groups: Groups, experiment: Experiment, target: str,
+                      star: str, inits: list[str]) -> tuple[dict, dict]:  # fmt: skip
+    """Label -> first-trial log and init -> RunSpec of seed 0's run (the first record) of each
+    of ``inits`` on ``target``'s ``star`` (transfer: from the experiment's source, first d)."""
+    from interrobot.experiments.inits import INITS
+    from interrobot.experiments.runs import BASELINE, RunSpec
+
+    source = next(s for s, t in experiment.pairs if t == target)
+    d = experiment.latent_dims[0]
+    logs, specs = {}, {}
+    for init in inits:
+        transfer = INITS.get(init).needs_source
+        g = find_group(groups, target, star, init, experiment.planar,
+                       source if transfer else None, d if transfer else None)  # fmt: skip
+        if g is None:
+            continue
+        spec = RunSpec(**g.records[0]["spec"])
+        specs[init] = spec
+        # scratch has no seed (one run); the others name theirs, as Fig. 6 always has
+        name = label(init) if init == BASELINE else f"{label(init)} (seed {spec.seed})"
+        logs[name] = store.first_log(spec)
+    return logs, specs
+
+
+def first_trial_video(
+    store: Store, groups: Groups, experiment: Experiment, target: str, star: str, out: str
+) -> tuple[str, str] | None:
+    """Fig. 6a as a video: the first trials of scratch and of every other initialisation of the
+    experiment on ``target``'s ``star`` side by side, ``E4_first_trial_paths.mp4`` and its last
+    frame ``E4_first_trial_paths_video.png`` in ``out``; None if the grid has no such runs.
+
+    Raises:
+        RenderBackendError: No headless OpenGL or no MP4 encoder (the message says what to
+            install).
+    """
+    from interrobot.render import render_first_trials
+    from interrobot.robots import load_robot
+
+    logs, _ = _first_trial_logs(store, groups, experiment, target, star, list(experiment.inits))
+    if len(logs) < 2:
+        return None
+    return render_first_trials(logs, load_robot(target), out)

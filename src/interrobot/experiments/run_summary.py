@@ -77,3 +77,37 @@ def describe(spec: RunSpec, summary: dict) -> str:
         f"{format_trials(summary['trials_to_converge'], spec.n_trials)} (threshold "
         f"{summary['threshold_m'] * 1e3:.2f} mm = 1.1 x median of the last 5 scratch trials)"
     )
+
+
+def render_run_video(
+    store, spec: RunSpec, path: str, size: tuple[int, int] = (640, 480), **kwargs
+):
+    """The run's first and last trial side by side as a video (``learn --video``), replayed
+    from the logs the store kept (rendering never runs inside the control loop).
+
+    Args:
+        store: The :class:`~interrobot.experiments.store.Store` holding the finished run.
+        spec: The run.
+        path: Output ``.mp4`` (or ``.gif``).
+        size: (width, height) of one panel [pixels].
+        kwargs: As :func:`interrobot.render.render_comparison` (``fps``, ``camera``, ...).
+
+    Returns:
+        The :class:`interrobot.render.RenderInfo` of the file.
+
+    Raises:
+        RenderBackendError: No headless OpenGL or no MP4 encoder (the message says what to
+            install).
+    """
+    from interrobot.render import render_first_last
+    from interrobot.robots import load_robot
+
+    return render_first_last(
+        store.first_log(spec),
+        store.last_log(spec),
+        load_robot(spec.target),
+        path,
+        n_trials=spec.n_trials,
+        size=size,
+        **kwargs,
+    )

@@ -216,7 +216,28 @@ def report(ctx, exp: Experiment):
         lines += ["### E4: first trial and transferred joints (Fig. 6)", ""]
         lines += [f"![{ctx.name(f)}]({ctx.name(f)})" for f in figs]
         lines.append("")
+        lines += _first_trial_video(ctx, exp, target, star)
     return lines, summary
+
+
+def _first_trial_video(ctx, exp: Experiment, target: str, star: str) -> list[str]:
+    """Fig. 6a as a video beside its PNG, linked from one frame; where nothing renders (no
+    headless OpenGL or MP4 encoder) the report says so instead."""
+    from interrobot.exceptions import RenderBackendError
+    from interrobot.experiments.figures import first_trial_video
+
+    try:
+        made = first_trial_video(ctx.store, ctx.groups, exp, target, star, ctx.out)
+    except RenderBackendError as e:
+        return [f"No video of the first trials: {e}", ""]
+    if made is None:
+        return []
+    video, frame = (ctx.name(p) for p in made)
+    return [
+        f"The first trials as a video (scratch and each initialisation side by side; click "
+        f"the frame): [![{target} Star {star}, first trials]({frame})]({video})",
+        "",
+    ]
 
 
 EXPERIMENTS.add(
