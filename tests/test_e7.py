@@ -92,8 +92,8 @@ def test_e7_claims_name_where_a_learner_is_worse_than_lwpr():
         "No new learner is worse than LWPR on the trial-30 error of every robot and star"
     ]
     assert worse["verdict"] == "not reproduced"
-    assert "I-SSGPR worse on none" in worse["measured"]
-    assert "LGP worse on youbot S1 scratch (3.00 vs 1.00 mm)" in worse["measured"]
+    assert "I-SSGPR worse on 0 of 12 cells;" in worse["measured"]
+    assert "LGP worse on 12 of 12 cells: youbot S1 scratch (3.00 vs 1.00 mm)" in worse["measured"]
     first = claims["Transfer helps each learner's first trial (lower than its scratch first trial)"]
     assert first["verdict"] == "not reproduced"
     assert "youbot S2 20.0 → 50.0 (not lower)" in first["measured"]

@@ -168,7 +168,8 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
     styles = ["-", ":", "--", "-."]
     ncol = min(2, len(panels))
     nrow = (len(panels) + ncol - 1) // ncol
-    fig, axes = plt.subplots(nrow, ncol, figsize=(6.2 * ncol, 4.2 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.2 * ncol, 4.4 * nrow), squeeze=False,
+                             layout="constrained")  # fmt: skip
     for ax, (target, star) in zip(axes.flat, panels, strict=False):
         for i, learner in enumerate(exp.learners):
             for j, init in enumerate(exp.inits):
@@ -230,30 +231,31 @@ def _not_worse_than_lwpr(groups, exp: Experiment) -> list[dict]:
     """Every (target, star, init) cell where a new learner's mean trial-30 error exceeds
     LWPR's in the same cell."""
     new = [lr for lr in exp.learners if lr != PAPER_LEARNER]
-    worse, n_cmp = {lr: [] for lr in new}, 0
+    worse, n_cmp = {lr: [] for lr in new}, {lr: 0 for lr in new}
     for learner, target, star, init, g in _cells(groups, exp):
         if learner == PAPER_LEARNER:
             continue
         ref = _cell(groups, exp, PAPER_LEARNER, target, star, init)
         if ref is None:
             continue
-        n_cmp += 1
+        n_cmp[learner] += 1
         e, e_ref = g.errors[:, -1].mean(), ref.errors[:, -1].mean()
         if e > e_ref:
             worse[learner].append(
                 f"{target} S{star} {_label(init)} ({e * 1e3:.2f} vs {e_ref * 1e3:.2f} mm)"
             )
-    if not n_cmp:
+    if not any(n_cmp.values()):
         return []
     parts = [
-        f"{LEARNERS.get(lr).label} worse on " + ("; ".join(w) if w else "none")
+        f"{LEARNERS.get(lr).label} worse on {len(w)} of {n_cmp[lr]} cells"
+        + (": " + "; ".join(w) if w else "")
         for lr, w in worse.items()
     ]
     return [
         claim(
             "No new learner is worse than LWPR on the trial-30 error of every robot and star",
             "issue 12 (not in the paper)",
-            "; ".join(parts) + f" (of {n_cmp // max(1, len(new))} cells each)",
+            "; ".join(parts),
             "reproduced" if not any(worse.values()) else "not reproduced",
         )
     ]
@@ -281,6 +283,8 @@ def _transfer_helps_first_trial(groups, exp: Experiment) -> list[dict]:
                 cells.append(f"{target} S{star} {e_s * 1e3:.1f} → {e_t * 1e3:.1f}{mark}")
         if cells:
             parts.append(f"{LEARNERS.get(learner).label}: " + ", ".join(cells))
+        else:
+            parts.append(f"{LEARNERS.get(learner).label}: no transfer runs in the grid")
     if not n:
         return []
     return [
