@@ -216,6 +216,18 @@ def add_source_trials(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_video(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--video",
+        nargs="?",
+        const="640x480",
+        default=None,
+        metavar="WxH",
+        help="also render the first and the last trial side by side to first_last.mp4 "
+        "(optional panel size, default 640x480; needs headless OpenGL and imageio-ffmpeg)",
+    )
+
+
 def add_cache(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--cache",
@@ -272,8 +284,10 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     The trained learner is kept in the store beside the run's record (``learners/KEY.EXT``) and
     copied to ``args.out`` on every invocation with config.json, so the two always describe the
     same run; a learner file of another learner kind left there is removed.
-    ``extra_fn(store, record) -> dict`` adds fields to config.json.
+    ``extra_fn(store, record) -> dict`` adds fields to config.json. With ``args.video`` (a panel
+    size) also first_last.mp4, the first and the last trial side by side.
     """
+    from interrobot.commands.render import parse_size
     from interrobot.experiments.run_summary import describe, write_run_outputs
     from interrobot.experiments.runs import BASELINE
     from interrobot.experiments.store import Store
@@ -281,6 +295,8 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
 
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")
+    video = getattr(args, "video", None)
+    video_size = None if video is None else parse_size(video)  # a bad size fails before the run
     store = Store(args.cache or args.out)
     file_name = LEARNERS.get(spec.learner).file_name
     kept = store.learner_path(spec)
@@ -303,4 +319,9 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
         shutil.copyfile(kept, tmp)
     print(describe(spec, summary))
     print(f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, {file_name}")
+    if video_size is not None:
+        from interrobot.experiments.run_summary import render_run_video
+
+        info = render_run_video(store, spec, os.path.join(args.out, "first_last.mp4"), video_size)
+        print(f"wrote {info.path} ({info.n_frames} frames, {info.wall_time:.1f} s)")
     return summary
