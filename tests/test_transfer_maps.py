@@ -161,7 +161,7 @@ def test_pa_bad_input_errors_name_the_value():
     Xs, Xt = rng.standard_normal((50, 20)), rng.standard_normal((50, 16))
     with pytest.raises(InvalidParameterError, match=r"latent_dim=17 .*valid range is \[1, 16\]"):
         PCAProcrustes(latent_dim=17).fit(Xs, Xt)
-    with pytest.raises(InvalidParameterError, match=r"latent_dim must be an integer.*'4'"):
+    with pytest.raises(InvalidParameterError, match=r"'latent_dim' parameter .* Got '4'"):
         PCAProcrustes(latent_dim="4").fit(Xs, Xt)
     with pytest.raises(InvalidInputError, match="X_source has 50 rows, X_target has 49"):
         PCAProcrustes(latent_dim=4).fit(Xs, Xt[:-1])
@@ -288,10 +288,10 @@ def test_lpa_bad_input_errors_name_the_value():
     rng = np.random.default_rng(0)
     Xs, Xt = rng.standard_normal((60, 20)), rng.standard_normal((60, 16))
     with pytest.raises(
-        InvalidParameterError, match="n_clusters must be a positive integer or 'auto', got 'many'"
+        InvalidParameterError, match="'n_clusters' parameter of LocalProcrustes .* Got 'many'"
     ):
         LocalProcrustes(n_clusters="many").fit(Xs, Xt)
-    with pytest.raises(InvalidParameterError, match="n_clusters must be an integer >= 1, got 0"):
+    with pytest.raises(InvalidParameterError, match="'n_clusters' parameter .* Got 0 instead"):
         LocalProcrustes(n_clusters=0).fit(Xs, Xt)
     with pytest.raises(InvalidParameterError, match=r"latent_dim=20 .*valid range is \[1, 16\]"):
         LocalProcrustes(latent_dim=20).fit(Xs, Xt)
@@ -302,7 +302,7 @@ def test_lpa_bad_input_errors_name_the_value():
     ):
         LocalProcrustes(n_clusters="auto", validation_fraction=0.0).fit(Xs, Xt)
     with pytest.raises(
-        InvalidParameterError, match=r"validation_fraction must be in \[0, 1\), got 1.5"
+        InvalidParameterError, match=r"'validation_fraction' parameter .* \[0.0, 1.0\). Got 1.5"
     ):
         LocalProcrustes(validation_fraction=1.5).fit(Xs, Xt)
     with pytest.raises(InvalidInputError, match="X_source has 60 rows, X_target has 59"):
@@ -444,7 +444,7 @@ def test_lpa_holds_out_whole_blocks_of_consecutive_rows():
     ):
         LocalProcrustes(validation_block_size=600).fit(Xs, Xt)
     with pytest.raises(
-        InvalidParameterError, match="validation_block_size must be an integer >= 1"
+        InvalidParameterError, match="'validation_block_size' parameter of LocalProcrustes"
     ):
         LocalProcrustes(validation_block_size=0).fit(Xs, Xt)
 

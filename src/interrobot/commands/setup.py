@@ -41,6 +41,8 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Write the card, printing each automatic choice and its check (over 60 lines: the choices
+    are printed in the order they are made, each beside the step that makes it)."""
     from interrobot.exceptions import InvalidParameterError
     from interrobot.robots import autosetup
     from interrobot.robots.card import load_card, write_card

@@ -28,7 +28,8 @@ from interrobot.transfer.base import (
     normalised_squared_errors,
     resolve_latent_dim,
 )
-from interrobot.transfer.pca_pa import LatentProcrustes, check_ridge
+from interrobot.transfer.pca_pa import FINITE_NONNEGATIVE, LatentProcrustes
+from interrobot.validation import Integral, Interval, Real, StrOptions, validate_params
 
 # Floor on the per-column residual variance in standardised units: keeps the E-step finite when a
 # local map fits its points exactly.
@@ -179,6 +180,23 @@ class LocalProcrustes(TransferMap):
         Global PA map on all correspondences (the fallback).
     """
 
+    _parameter_constraints: dict = {
+        "n_clusters": [Interval(Integral, 1, None, closed="left"), StrOptions({"auto"})],
+        "latent_dim": [Interval(Integral, 1, None, closed="left"), None],
+        "state_columns": ["array-like", None],
+        "em_iters": [Interval(Integral, 0, None, closed="left")],
+        "n_iter_no_change": [Interval(Integral, 1, None, closed="left")],
+        "tol": [FINITE_NONNEGATIVE],
+        "validation_fraction": [Interval(Real, 0, 1, closed="left")],
+        "validation_block_size": [Interval(Integral, 1, None, closed="left"), None],
+        "cluster_candidates": ["array-like"],
+        "min_cluster_size": [Interval(Integral, 2, None, closed="left"), None],
+        "whiten": ["boolean"],
+        "ridge": [FINITE_NONNEGATIVE],
+        "reg_covar": [FINITE_NONNEGATIVE],
+        "random_state": ["random_state", np.random.Generator],
+    }
+
     def __init__(
         self,
         n_clusters: int | str = 4,
@@ -244,16 +262,7 @@ class LocalProcrustes(TransferMap):
         return cols
 
     def _check_scalars(self) -> None:
-        _check_int(self.em_iters, "em_iters", 0)
-        _check_int(self.n_iter_no_change, "n_iter_no_change", 1)
-        check_ridge(self.ridge)
-        for name in ("tol", "reg_covar"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-                raise InvalidParameterError(f"{name} must be a number >= 0, got {value!r}")
         frac = self.validation_fraction
-        if isinstance(frac, bool) or not isinstance(frac, int | float) or not 0 <= frac < 1:
-            raise InvalidParameterError(f"validation_fraction must be in [0, 1), got {frac!r}")
         if self.n_clusters == "auto" and frac == 0:
             raise InvalidParameterError(
                 "n_clusters='auto' needs held-out correspondences: validation_fraction must be "
@@ -271,6 +280,7 @@ class LocalProcrustes(TransferMap):
             return self._fit(X_source, X_target)
 
     def _fit(self, X_source, X_target) -> LocalProcrustes:
+        validate_params(self)  # each hyper-parameter against _parameter_constraints
         Xs, Xt = check_pair(X_source, X_target)
         n, n_source = Xs.shape
         d = resolve_latent_dim(self.latent_dim, n_source, Xt.shape[1])
@@ -341,7 +351,7 @@ class LocalProcrustes(TransferMap):
         self.n_clusters_ = k_best
         self.em_history_ = history
         self.n_em_iter_ = n_iter
-        self.global_map_ = LatentProcrustes.fit(Zs, Zt, np.ones(n), d, check_ridge(self.ridge))
+        self.global_map_ = LatentProcrustes.fit(Zs, Zt, np.ones(n), d, float(self.ridge))
         self.local_maps_ = mixture.maps
         self.local_fallback_ = mixture.fallback
         self.gate_weights_ = mixture.gate.weights
@@ -372,7 +382,7 @@ class LocalProcrustes(TransferMap):
     def _m_step(self, Zs, Zt, state, R, d, m) -> _Mixture:
         """Gate and local maps from responsibilities R (n, K): one responsibility-weighted PCA +
         PA per cluster; a cluster with effective size sum(R[:, k]) < m uses the global map."""
-        ridge = check_ridge(self.ridge)
+        ridge = float(self.ridge)
         fallback = R.sum(axis=0) < m
         global_map = (
             LatentProcrustes.fit(Zs, Zt, np.ones(len(Zs)), d, ridge) if fallback.any() else None

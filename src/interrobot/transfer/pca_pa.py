@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.exceptions import InvalidInputError
 from interrobot.transfer.base import (
     Standardizer,
     TransferMap,
@@ -20,6 +20,7 @@ from interrobot.transfer.base import (
     check_result,
     resolve_latent_dim,
 )
+from interrobot.validation import Integral, Interval, Real, validate_params
 
 
 def _weighted_pca(
@@ -96,10 +97,8 @@ class LatentProcrustes:
         return S @ np.linalg.pinv(self.B_s).T + self.mean_s
 
 
-def check_ridge(ridge) -> float:
-    if isinstance(ridge, bool) or not isinstance(ridge, int | float) or not 0 <= ridge < np.inf:
-        raise InvalidParameterError(f"ridge must be a finite number >= 0, got {ridge!r}")
-    return float(ridge)
+#: A finite number >= 0 (ridges, tolerances).
+FINITE_NONNEGATIVE = Interval(Real, 0, np.finfo(float).max, closed="both")
 
 
 class PCAProcrustes(TransferMap):
@@ -135,15 +134,22 @@ class PCAProcrustes(TransferMap):
         Fraction of each standardised domain's variance kept by each latent direction.
     """
 
+    _parameter_constraints: dict = {
+        "latent_dim": [Interval(Integral, 1, None, closed="left"), None],
+        "whiten": ["boolean"],
+        "ridge": [FINITE_NONNEGATIVE],
+    }
+
     def __init__(self, latent_dim: int | None = None, whiten: bool = True, ridge: float = 1e-10):
         self.latent_dim = latent_dim
         self.whiten = whiten
         self.ridge = ridge
 
     def fit(self, X_source, X_target) -> PCAProcrustes:
+        validate_params(self)
         Xs, Xt = check_pair(X_source, X_target)
         d = resolve_latent_dim(self.latent_dim, Xs.shape[1], Xt.shape[1])
-        ridge = check_ridge(self.ridge)
+        ridge = float(self.ridge)
         n_min = max(2, d + 1)  # a d-dimensional covariance needs d + 1 points to be full rank
         if Xs.shape[0] < n_min:
             raise InvalidInputError(
