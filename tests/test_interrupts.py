@@ -54,6 +54,7 @@ def _numbers(record: dict) -> dict:
     """A run record without its wall-clock times (the only numbers allowed to differ)."""
     record = json.loads(json.dumps(record))
     record.pop("init_wall_time", None)
+    record.pop("sha256", None)  # a checksum over the whole record, times included
     for trial in record["trials"]:
         trial.pop("wall_time", None)
     return record
