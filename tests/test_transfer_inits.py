@@ -73,3 +73,15 @@ def test_e6_summary_measures_a_known_halving():
     assert s["final_worst"] == pytest.approx(1.2)  # 20 % above scratch's last trial
     assert s["excess"][0] > 0.9
     assert meets_goal(s) == bool(np.all(expected <= 0.5) and s["robust"].mean() >= 0.5)
+
+
+def test_transfer_command_offers_the_methods_beyond_the_paper():
+    from interrobot.cli import build_parser
+
+    args = build_parser().parse_args(
+        ["transfer", "--source", "pincher", "--target", "youbot", "--method", "transfer-ridge-s0.3"]
+    )
+    assert args.method == "transfer-ridge-s0.3"
+    assert INITS.get(args.method).settings().strength == 0.3
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["transfer", "--source", "a", "--target", "b", "--method", "x"])

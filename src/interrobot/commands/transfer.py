@@ -42,6 +42,16 @@ def add_parser(sub) -> None:
         default="pa",
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
+    from interrobot.experiments.inits import INITS
+
+    methods = [n for n in INITS.names() if INITS.get(n).transfer is not None]
+    p.add_argument(
+        "--method",
+        choices=methods,
+        default=None,
+        help="a transfer method beyond the paper instead of --map: "
+        + "; ".join(f"{n}: {INITS.get(n).description}" for n in methods),
+    )
     p.add_argument(
         "--latent-dim", type=latent_dim_type, default=16, help="latent dimension d (default 16)"
     )
@@ -60,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     spec = RunSpec(
         target=args.target,
         star=args.star,
-        init=f"transfer-{args.map}",
+        init=args.method or f"transfer-{args.map}",
         seed=args.seed,
         source=args.source,
         latent_dim=args.latent_dim,
@@ -93,7 +103,7 @@ def _check_latent_dim(spec) -> None:
 
 def _map_outputs(args, spec, store) -> dict:
     """transferred_joints.png (Fig. 6b), and the map's statistics for config.json."""
-    from interrobot.experiments.inits import transferred_samples
+    from interrobot.experiments.inits import INITS, transferred_samples
     from interrobot.plotting import plot_transferred_joints
 
     X_hat, _, stats = transferred_samples(store, spec)
@@ -104,7 +114,7 @@ def _map_outputs(args, spec, store) -> dict:
         X_real[-per_trial:, :n],
         X_hat[-per_trial:, :n],
         os.path.join(args.out, "transferred_joints.png"),
-        title=f"{args.source} -> {args.target} ({args.map.upper()}, d={args.latent_dim}), "
-        f"star {args.star}",
+        title=f"{args.source} -> {args.target} ({INITS.get(spec.init).label}, "
+        f"d={args.latent_dim}), star {args.star}",
     )
     return stats
