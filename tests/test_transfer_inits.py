@@ -85,3 +85,24 @@ def test_transfer_command_offers_the_methods_beyond_the_paper():
     assert INITS.get(args.method).settings().strength == 0.3
     with pytest.raises(SystemExit):
         build_parser().parse_args(["transfer", "--source", "a", "--target", "b", "--method", "x"])
+
+
+def test_e6_diagnosis_map_error_by_group_agrees_with_the_runs_figure(store):
+    from interrobot.experiments.inits import heldout_map_error
+    from interrobot.experiments.registry import Experiment
+    from interrobot.experiments.report import ReportContext
+    from interrobot.experiments.suite.e6 import diagnosis
+
+    exp = Experiment(name="T", title="t", pairs=(("youbot", "planar2"),), stars=("1",),
+                     inits=("scratch", "transfer-pa"), latent_dims=(5,), planar=True)  # fmt: skip
+    rec = _rec("planar2", "1", "transfer-pa", [1e-3] * 5, 0, "youbot", 5)
+    rec["spec"]["planar"] = True
+    rec["n_receptive_fields"] = [10, 20]
+    groups = group_records([rec])
+    rows, md = diagnosis(ReportContext(store, groups, "."), exp)
+    (row,) = rows
+    assert set(row) >= {"q", "qd", "qdd", "tau", "all"}
+    bs, bt = store.babbling("youbot", 0, True), store.babbling("planar2", 0, True)
+    spec = RunSpec(init="transfer-pa", **SMALL)
+    assert row["all"] == pytest.approx(heldout_map_error(spec, bs.full(), bt.full(), bt.session))
+    assert any("| planar2 | transfer-pa (star 1) | 15 |" in line for line in md)

@@ -12,6 +12,7 @@ import numpy as np
 
 from interrobot.experiments.claims import claim
 from interrobot.experiments.groups import find_group
+from interrobot.experiments.inits import INITS
 from interrobot.experiments.metrics import (
     REPORTED_LEVELS,
     excess_error_saving,
@@ -166,6 +167,42 @@ def figures(groups, exp: Experiment, out: str) -> list[str]:
     return paths
 
 
+def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
+    """Why transfer helps or not: each map's held-out correspondence error by variable group
+    (q, q̇, q̈, τ; mean over the seeds of the grid), and how many receptive fields the learner
+    ends with after each initialisation against scratch (trial 30, mean over outputs)."""
+    from interrobot.diagnostics import heldout_group_nmse
+    from interrobot.transfer import MAPS
+
+    maps = sorted({INITS.get(i).settings().map for i in exp.inits if INITS.get(i).needs_source})
+    rows = []
+    md = ["| target ← source | map | q | q̇ | q̈ | τ | all |", "|---|---|---|---|---|---|---|"]
+    for source, target in exp.pairs:
+        seeds = sorted({r["spec"]["seed"] for g in ctx.groups.values() if g.target == target
+                        and g.init != "scratch" for r in g.records})  # fmt: skip
+        for name in maps:
+            errs = []
+            for seed in seeds:
+                bs = ctx.store.babbling(source, seed, exp.planar)
+                bt = ctx.store.babbling(target, seed, exp.planar)
+                fmap = MAPS.get(name).factory(exp.latent_dims[0], seed)
+                errs.append(heldout_group_nmse(fmap, bs.full(), bt.full(), bt.session))
+            mean = {k: float(np.mean([e[k] for e in errs])) for k in errs[0]}
+            rows.append({"target": target, "source": source, "map": name, **mean})
+            md.append(f"| {target} ← {source} | {name} | " + " | ".join(
+                f"{mean[k]:.3f}" for k in ("q", "qd", "qdd", "tau", "all")) + " |")  # fmt: skip
+    md += ["", "| target | init | receptive fields per output, trial 30 (mean over seeds) |",
+           "|---|---|---|"]  # fmt: skip
+    for target in dict.fromkeys(t for _, t in exp.pairs):
+        for init in exp.inits:
+            for g in (g for g in ctx.groups.values() if g.target == target and g.init == init):
+                rf = [r["n_receptive_fields"] for r in g.records]
+                n = [np.mean(v) for v in rf if v]
+                if n:
+                    md.append(f"| {target} | {init} (star {g.star}) | {np.mean(n):.0f} |")
+    return rows, md
+
+
 def report(ctx, exp: Experiment):
     from interrobot.storage import write_csv
 
@@ -182,6 +219,18 @@ def report(ctx, exp: Experiment):
         *md,
         "",
         *(f"![{ctx.name(f)}]({ctx.name(f)})" for f in figs),
+        "",
+    ]
+    diag_rows, diag_md = diagnosis(ctx, exp)
+    write_csv(os.path.join(ctx.out, f"{exp.name}_map_error_by_group.csv"), diag_rows)
+    lines += [
+        f"### {exp.name}: diagnosis",
+        "",
+        "Held-out correspondence error of each map by variable group (normalised MSE, mean over "
+        "seeds; 1 = no better than the mean), and the receptive fields each initialisation ends "
+        "with:",
+        "",
+        *diag_md,
         "",
     ]
     return lines, rows
