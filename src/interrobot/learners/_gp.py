@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 
 #: Bounds of the marginal-likelihood search, in normalised units (inputs / norm_in, outputs
 #: standardised): wide enough for every robot, narrow enough that L-BFGS-B never leaves the
@@ -253,3 +253,35 @@ def ml_ssgp_hyperparameters(
     )
     n_in = Z.shape[1]
     return np.exp(res.x[:n_in]), float(np.exp(res.x[n_in])), float(np.exp(res.x[n_in + 1]))
+
+
+class KernelEstimatorMixin:
+    """What the GP learners share as estimators: their numba-bound kernels (attributes named
+    ``_k_*``) are rebuilt by ``_bind()`` rather than pickled, "not fitted" is one message, and
+    they take one or several outputs. ``_fitted_attribute`` names the attribute a fitted model
+    has. Listed before scikit-learn's bases, so ``super()`` reaches them."""
+
+    _fitted_attribute = "n_features_in_"
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, self._fitted_attribute):
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: call fit or partial_fit first"
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(super().__getstate__())
+        for name in [k for k in state if k.startswith("_k_")]:
+            state.pop(name)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        if hasattr(self, self._fitted_attribute):
+            self._bind()
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags

@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin
 
-from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
 from interrobot.validation import Integral, Interval, Real, validate_params
 
@@ -215,7 +215,7 @@ def _predict(
     return 0
 
 
-class LocalGPR(RegressorMixin, BaseEstimator):
+class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     """Local Gaussian process regression (Nguyen-Tuong, Seeger & Peters 2009), trained online.
 
     Hyper-parameters are only stored here; they are validated and frozen at the first
@@ -561,28 +561,6 @@ class LocalGPR(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ internals
 
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "n_features_in_"):
-            raise NotFittedError(
-                f"this {type(self).__name__} is not fitted yet: call fit or partial_fit first"
-            )
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(super().__getstate__())
-        for name in [k for k in state if k.startswith("_k_")]:
-            state.pop(name)
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        super().__setstate__(state)
-        if hasattr(self, "n_features_in_"):
-            self._bind()
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.multi_output = True
-        tags.target_tags.single_output = True
-        return tags
 
 
 def default_lgp(spec, traj) -> LocalGPR:

@@ -49,7 +49,7 @@ import numpy as np
 from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin
 
-from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
 from interrobot.validation import Integral, Interval, Real, validate_params
 
@@ -122,7 +122,7 @@ def _update(
     return 0
 
 
-class ISSGPR(RegressorMixin, BaseEstimator):
+class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     """Incremental sparse spectrum GP regression (Gijsberts & Metta 2013), trained online.
 
     Hyper-parameters are only stored here; they are validated and frozen at the first
@@ -158,6 +158,7 @@ class ISSGPR(RegressorMixin, BaseEstimator):
         n_samples_seen_: Number of samples learned.
     """
 
+    _fitted_attribute = "w_"  # present once fitted (see _gp.KernelEstimatorMixin)
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
@@ -446,28 +447,6 @@ class ISSGPR(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ internals
 
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "w_"):
-            raise NotFittedError(
-                f"this {type(self).__name__} is not fitted yet: call fit or partial_fit first"
-            )
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(super().__getstate__())
-        for name in [k for k in state if k.startswith("_k_")]:
-            state.pop(name)
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        super().__setstate__(state)
-        if hasattr(self, "w_"):
-            self._bind()
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.multi_output = True
-        tags.target_tags.single_output = True
-        return tags
 
 
 #: The former name of this learner (registry key ``rff``); the same class.
