@@ -201,10 +201,25 @@ def add_learning(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--learner",
-        choices=LEARNERS.names(),
+        type=learner_type,
         default="lwpr",
-        help="; ".join(f"{n}: {LEARNERS.get(n).description}" for n in LEARNERS.names()),
+        metavar="NAME[:param=value,...]",
+        help="; ".join(f"{n}: {LEARNERS.get(n).description}" for n in LEARNERS.names())
+        + ". NAME:param=value,... changes default settings (e.g. lgp:w_gen=0.7)",
     )
+
+
+def learner_type(text: str) -> str:
+    """An argparse ``type=`` for a registered learner or a variant ``NAME:param=value,...``
+    (its setting names are checked when the learner is built, before any work)."""
+    from interrobot.learners import LEARNERS
+    from interrobot.learners.base import canonical_learner
+
+    try:
+        LEARNERS.get(text)
+        return canonical_learner(text)
+    except InvalidParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def add_source_trials(p: argparse.ArgumentParser) -> None:

@@ -9,6 +9,7 @@ for a seed, a robot's scratch run of a star (deterministic: it needs no seed).
 from __future__ import annotations
 
 import os
+import re
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -17,7 +18,7 @@ from interrobot.exceptions import InvalidParameterError
 from interrobot.experiments.inits import INITS
 from interrobot.experiments.store import Store
 from interrobot.learners import LEARNERS, make_learner, save_learner
-from interrobot.learners.base import n_receptive_fields
+from interrobot.learners.base import canonical_learner, n_receptive_fields
 from interrobot.learning import LearningResult, learn_online
 from interrobot.robots import get_spec, load_robot, robot_key
 from interrobot.robots.card import is_card
@@ -46,7 +47,8 @@ class RunSpec:
     n_trials: Online trials.
     n_source_trials: Scratch trials of the source whose samples are transferred.
     planar: Use the 2-D (planar) stars and babbling in the star plane (experiment E3).
-    learner: A registered learner (``interrobot.learners.LEARNERS``).
+    learner: A registered learner (``interrobot.learners.LEARNERS``), or a variant of one with
+        some settings changed, ``NAME:param=value,...``.
     options: Settings of the initialisation, as sorted ``(name, value)`` pairs (part of the key).
     """
 
@@ -65,6 +67,7 @@ class RunSpec:
     def __post_init__(self) -> None:
         # JSON gives lists back: options stay hashable pairs, in one order.
         object.__setattr__(self, "options", tuple(sorted(tuple(o) for o in self.options)))
+        object.__setattr__(self, "learner", canonical_learner(self.learner))
         for name in ("target", "source"):
             ref = getattr(self, name)
             if is_card(ref):  # a card is one file wherever the run is started from
@@ -98,7 +101,9 @@ class RunSpec:
                 f"src{self.n_source_trials}",
             ]
         parts += [f"{k}{v}" for k, v in self.options]
-        parts += [f"n{self.n_trials}", self.learner, f"seed{self.seed}"]
+        # A learner variant's "name:param=value,..." as file-name characters.
+        learner = re.sub(r"[^A-Za-z0-9_.=+-]", "-", self.learner)
+        parts += [f"n{self.n_trials}", learner, f"seed{self.seed}"]
         if self.planar:
             parts.insert(0, "planar")
         return "_".join(parts)

@@ -16,10 +16,12 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from interrobot.exceptions import InvalidParameterError
 from interrobot.registry import Registry
 from interrobot.robots.spec import RobotSpec
 from interrobot.storage import atomic_path
 from interrobot.trajectories import JointTrajectory
+from interrobot.validation import validate_params
 
 
 @runtime_checkable
@@ -56,7 +58,68 @@ class LearnerEntry:
     description: str = ""
 
 
-LEARNERS: Registry[LearnerEntry] = Registry("learner")
+def _variant(name: str) -> LearnerEntry | None:
+    """``NAME:param=value,...``: the registered learner NAME with some default settings changed
+    (e.g. ``lgp:w_gen=0.7,length_scale=0.5``); hyper-parameter selection runs these."""
+    if ":" not in name:
+        return None
+    base, settings = parse_variant(name)
+    entry = LEARNERS.get(base)  # an unknown base name lists the valid ones
+
+    def factory(spec: RobotSpec, traj: JointTrajectory) -> Learner:
+        learner = entry.factory(spec, traj)
+        valid = learner.get_params(deep=False)
+        for key in settings:
+            if key not in valid:
+                raise InvalidParameterError(
+                    f"learner {name!r}: {base} has no setting {key!r}; its settings are: "
+                    f"{', '.join(sorted(valid))}"
+                )
+        learner.set_params(**settings)
+        if hasattr(type(learner), "_parameter_constraints"):
+            validate_params(learner)  # a bad value fails here, before any babbling or trial
+        return learner
+
+    changed = ", ".join(f"{k}={v}" for k, v in settings.items())
+    return LearnerEntry(factory, f"{entry.label} ({changed})", entry.file_name,
+                        f"{entry.description}; with {changed}")  # fmt: skip
+
+
+def parse_variant(name: str) -> tuple[str, dict[str, Any]]:
+    """Split ``NAME:param=value,...`` into NAME and its settings (numbers, true/false, or text),
+    sorted by name."""
+    base, _, text = name.partition(":")
+    settings: dict[str, Any] = {}
+    for item in text.split(","):
+        key, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not key or not value:
+            raise InvalidParameterError(
+                f"learner {name!r}: expected NAME:param=value[,param=value...], got {item!r}"
+            )
+        settings[key] = _setting_value(value)
+    return base, dict(sorted(settings.items()))
+
+
+def _setting_value(text: str) -> Any:
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def canonical_learner(name: str) -> str:
+    """One spelling per learner: a variant's settings sorted by name (its run key)."""
+    if ":" not in name:
+        return name
+    base, settings = parse_variant(name)
+    return f"{base}:" + ",".join(f"{k}={v}" for k, v in settings.items())
+
+
+LEARNERS: Registry[LearnerEntry] = Registry("learner", fallback=_variant)
 
 
 def make_learner(robot: str | RobotSpec, traj: JointTrajectory, kind: str = "lwpr") -> Learner:

@@ -297,6 +297,49 @@ def _transfer_helps_first_trial(groups, exp: Experiment) -> list[dict]:
     ]
 
 
+def selection(groups, exp: Experiment) -> list[dict]:
+    """The selection rule of docs/protocol.md (E7-select): per learner family (the name before
+    ``:``), the candidate with the smallest mean summed 30-trial error over the grid's cells
+    (each target, star and initialisation; a seeded cell averaged over its seeds). A candidate
+    missing a cell is not eligible; ties go to the family's registered default."""
+    rows = []
+    for learner in exp.learners:
+        cells = [(t, s, i) for t in _targets(exp) for s in exp.stars for i in exp.inits]
+        sums = [_cell(groups, exp, learner, t, s, i) for t, s, i in cells]
+        complete = all(g is not None for g in sums)
+        score = float(np.mean([g.errors.sum(axis=1).mean() * 1e3 for g in sums])) if complete \
+            else float("inf")  # fmt: skip
+        rows.append({"learner": learner, "family": learner.split(":")[0], "score_mm": score,
+                     "cells": sum(g is not None for g in sums), "of": len(cells)})  # fmt: skip
+    for family in dict.fromkeys(r["family"] for r in rows):
+        mine = [r for r in rows if r["family"] == family]
+        # sorted() is stable and the default is listed first: a tie keeps the default.
+        best = sorted(mine, key=lambda r: (r["score_mm"], r["learner"] != family))[0]
+        for r in mine:
+            r["chosen"] = r is best and np.isfinite(r["score_mm"])
+    return rows
+
+
+def select_report(ctx, exp: Experiment):
+    """E7-select: the candidates' table, the chosen setting per family, and E7's own tables."""
+    rows = selection(ctx.groups, exp)
+    write_csv(os.path.join(ctx.out, f"{exp.name}_selection.csv"), rows)
+    lines = [
+        "Selection rule (docs/protocol.md, declared before the runs): per learner, the setting "
+        "with the smallest mean summed error of the 30 trials over the cells below (seeded "
+        "cells: mean over the seeds given, 0-4 for the registered defaults). These cases "
+        "(target arm3) are not among E7's reported ones.",
+        "",
+        "| candidate | mean summed error [mm] | cells | chosen |",
+        "|---|---|---|---|",
+        *(f"| `{r['learner']}` | {r['score_mm']:.1f} | {r['cells']}/{r['of']} | "
+          f"{'**yes**' if r['chosen'] else ''} |" for r in rows),  # fmt: skip
+        "",
+    ]
+    more, table = report(ctx, exp)
+    return lines + more, {"selection": rows, "cells": table}
+
+
 EXPERIMENTS.add(
     "E7",
     Experiment(
@@ -312,5 +355,36 @@ EXPERIMENTS.add(
         report=report,
         in_sensitivity=False,  # its cells are per learner; the sensitivity table is LWPR's
         learners=("lwpr", "issgpr", "lgp"),
+    ),
+)
+
+#: Hyper-parameter candidates of the learners beyond LWPR (LWPR keeps the paper's Table I), each
+#: family's registered default first; compared by ``selection`` on seeds 0-4 (E7-select).
+SELECT_LEARNERS = (
+    "lwpr",
+    "issgpr",
+    "issgpr:n_features=200",
+    "issgpr:length_scale=0.5,min_length_scale=0.5",
+    "issgpr:length_scale=0.5,min_length_scale=0.5,n_features=200",
+    "lgp",
+    "lgp:length_scale=0.5,min_length_scale=0.5",
+    "lgp:length_scale=0.3,min_length_scale=0.3",
+    "lgp:length_scale=0.5,min_length_scale=0.5,w_gen=0.7",
+)
+EXPERIMENTS.add(
+    "E7-select",
+    Experiment(
+        name="E7-select",
+        title="choosing the learners' hyper-parameters: arm3 <- youbot, Star 1 and 2, d = 7",
+        pairs=(("youbot", "arm3"),),
+        stars=("1", "2"),
+        inits=("scratch", "transfer-pa"),
+        latent_dims=(7,),
+        claim="(beyond the paper) settings are chosen on cases E7 does not report",
+        claims=claims,
+        report=select_report,
+        in_sensitivity=False,
+        in_default=False,
+        learners=SELECT_LEARNERS,
     ),
 )
