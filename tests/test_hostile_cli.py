@@ -207,6 +207,17 @@ NUMBERS = [
      "trials must be in [5, 10000], got 4")),
     ([*TRANSFER, "--source-trials", "0"], _usage("transfer", "argument --source-trials: the "
      "number of source trials must be in [1, 10000], got 0")),
+    (["learn", "planar2", "--learner", "lgp:foo=1"], _usage("learn", "argument --learner: "
+     "learner 'lgp:foo=1': lgp has no setting 'foo'; its settings are: length_scale, max_local, "
+     "min_length_scale, n_opt_max, n_opt_min, n_predict, noise_var, norm_in, norm_out, optimize, "
+     "random_state, signal_var, w_gen")),
+    (["learn", "planar2", "--learner", "lgp:w_gen=2"], _usage("learn", "argument --learner: The "
+     "'w_gen' parameter of LocalGPR must be a float in the range (0.0, 1.0). Got 2 instead.")),
+    (["reproduce", "E7", "--learner", "issgpr:n_features"], _usage("reproduce", "argument "
+     "--learner: learner 'issgpr:n_features': expected NAME:param=value[,param=value...], got "
+     "'n_features'")),
+    ([*TRANSFER, "--learner", "gp:a=1"], _usage("transfer", "argument --learner: unknown learner "
+     "'gp'; valid learners are: lwpr, issgpr, rff, lgp")),
     ([*TRANSFER, "--latent-dim", "0"], _usage("transfer", "argument --latent-dim: the latent "
      "dimension must be in [1, 10000], got 0")),
     ([*TRANSFER, "--latent-dim", "40"], _ours("latent_dim=40 is out of range: valid range is "

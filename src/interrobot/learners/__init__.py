@@ -18,7 +18,7 @@ from interrobot.learners.rff import ISSGPR, RFFRegressor, default_issgpr
 LEARNERS.add(
     "lwpr",
     LearnerEntry(
-        default_lwpr, "LWPR", "learner.npz", "LWPR, the paper's learner, Table I settings"
+        default_lwpr, "LWPR", "learner.npz", "LWPR, the paper's learner, Table I settings", LWPR
     ),
 )
 LEARNERS.add(
@@ -28,6 +28,7 @@ LEARNERS.add(
         "I-SSGPR",
         "learner.npz",
         "incremental sparse spectrum GP (Gijsberts & Metta 2013), ML-II on the first batch",
+        ISSGPR,
     ),
 )
 # The name 0.1.0 used for the random-feature learner, which I-SSGPR now is.
@@ -35,7 +36,11 @@ LEARNERS.add("rff", LEARNERS.get("issgpr"))
 LEARNERS.add(
     "lgp",
     LearnerEntry(
-        default_lgp, "LGP", "learner.npz", "local GP regression (Nguyen-Tuong et al. 2009)"
+        default_lgp,
+        "LGP",
+        "learner.npz",
+        "local GP regression (Nguyen-Tuong et al. 2009)",
+        LocalGPR,
     ),
 )
 

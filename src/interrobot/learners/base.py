@@ -50,12 +50,15 @@ class LearnerEntry:
     file_name: File a trained learner is saved to by ``learn``/``transfer`` (``.npz`` when the
         learner has its own ``save``/``load``, else a pickle).
     description: One line for ``--help``.
+    estimator: The class the factory builds, if known: a variant's settings are then checked
+        when its name is looked up (the CLI's parsing), not only when the learner is built.
     """
 
     factory: Callable[[RobotSpec, JointTrajectory], Learner]
     label: str
     file_name: str = "learner.pkl"
     description: str = ""
+    estimator: type | None = None
 
 
 def _variant(name: str) -> LearnerEntry | None:
@@ -66,8 +69,7 @@ def _variant(name: str) -> LearnerEntry | None:
     base, settings = parse_variant(name)
     entry = LEARNERS.get(base)  # an unknown base name lists the valid ones
 
-    def factory(spec: RobotSpec, traj: JointTrajectory) -> Learner:
-        learner = entry.factory(spec, traj)
+    def changed(learner: Learner) -> Learner:
         valid = learner.get_params(deep=False)
         for key in settings:
             if key not in valid:
@@ -80,9 +82,15 @@ def _variant(name: str) -> LearnerEntry | None:
             validate_params(learner)  # a bad value fails here, before any babbling or trial
         return learner
 
-    changed = ", ".join(f"{k}={v}" for k, v in settings.items())
-    return LearnerEntry(factory, f"{entry.label} ({changed})", entry.file_name,
-                        f"{entry.description}; with {changed}")  # fmt: skip
+    if entry.estimator is not None:
+        changed(entry.estimator())  # checked now: the CLI refuses it before doing anything
+
+    def factory(spec: RobotSpec, traj: JointTrajectory) -> Learner:
+        return changed(entry.factory(spec, traj))
+
+    text = ", ".join(f"{k}={v}" for k, v in settings.items())
+    return LearnerEntry(factory, f"{entry.label} ({text})", entry.file_name,
+                        f"{entry.description}; with {text}", entry.estimator)  # fmt: skip
 
 
 def parse_variant(name: str) -> tuple[str, dict[str, Any]]:

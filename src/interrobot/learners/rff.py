@@ -492,14 +492,9 @@ default_rff = default_issgpr
 def task_scales(spec, traj) -> tuple[np.ndarray, np.ndarray]:
     """Input scales (each input's range over the task, a tenth of its group's mean range for
     inputs that barely move) and output scales (the torque limits [N·m]) of a robot's task."""
+    from interrobot.learners.base import norm_in_for
     from interrobot.robots import load_robot
 
-    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
-    span = X.max(axis=0) - X.min(axis=0)
-    n = traj.q.shape[1]
-    norm_in = np.empty_like(span)
-    for g in range(3):
-        s = span[g * n : (g + 1) * n]
-        norm_in[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
+    norm_in = norm_in_for(traj)
     norm_out = np.asarray(load_robot(spec.name).torque_limits, dtype=float).copy()
     return norm_in, norm_out
