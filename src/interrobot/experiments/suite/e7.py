@@ -2,7 +2,8 @@
 speeds up learning — hold beyond LWPR, and which learner should a user pick?
 
 Every registered learner of the comparison (``learners``) learns youbot ↔ pincher, both stars,
-from scratch, from random babbling and from the paper's transfer (PCA + PA, d = 16), with its
+from scratch, from random babbling, from the paper's transfer (PCA + PA, d = 16) and from the
+transfer method issue 15 chose (E6-select), with its
 registered default hyper-parameters. Trials to converge are judged against the same learner's
 scratch plateau (θ = 1.1 × median of its last 5 scratch trials, PROTOCOL.md section 4) and, to
 compare learners, against LWPR's θ; the errors themselves are absolute.
@@ -33,6 +34,7 @@ from interrobot.experiments.metrics import (
 )
 from interrobot.experiments.registry import EXPERIMENTS, Experiment
 from interrobot.experiments.runs import PAPER_LEARNER
+from interrobot.experiments.suite.e6 import CHOSEN as TRANSFER_CHOSEN
 from interrobot.learners import LEARNERS
 from interrobot.storage import write_csv
 
@@ -201,8 +203,8 @@ def report(ctx, exp: Experiment):
     md = [r.pop("_md") for r in rows]
     write_csv(os.path.join(ctx.out, f"{exp.name}_learners.csv"), rows)
     lines = [
-        "Hyper-parameters: each learner's registered defaults (chosen on seed 0, "
-        "docs/learners.md). Trials to converge: against the learner's own scratch θ, and "
+        "Hyper-parameters: each learner's registered defaults (LWPR: the paper's Table I; "
+        "I-SSGPR and LGP: chosen by E7-select on arm3, seeds 0-4, docs/protocol.md). Trials to converge: against the learner's own scratch θ, and "
         "against LWPR's θ (the same bar for every learner); summed error: Σ over trials of the "
         "trial's RMS error; s/trial: wall time of one online trial; init: offline "
         "pre-training (babbling or transfer and the fit) [s].",
@@ -347,7 +349,8 @@ EXPERIMENTS.add(
         title="learners × initialisations: youbot <-> pincher, Star 1 and 2, d = 16",
         pairs=(("pincher", "youbot"), ("youbot", "pincher")),
         stars=("1", "2"),
-        inits=("scratch", "random", "transfer-pa"),
+        # The paper's transfer and the method issue 15 chose (E6-select, seeds 0-4).
+        inits=("scratch", "random", "transfer-pa", *TRANSFER_CHOSEN),
         latent_dims=(16,),
         claim="(beyond the paper) the paper's findings are for LWPR only; its conclusion asks "
         "whether they hold for other learners",
