@@ -3,13 +3,17 @@ claims and report on synthetic records with known answers."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
+import pytest
 
 from interrobot.experiments.groups import find_group, group_records
 from interrobot.experiments.registry import EXPERIMENTS
 from interrobot.experiments.report import ReportContext, judge_claims
+from interrobot.experiments.suite.e6 import CHOSEN as TRANSFER_CHOSEN
+from interrobot.experiments.suite.e7 import SELECT_LEARNERS
 from interrobot.experiments.tables import table_ii
 
 E7 = EXPERIMENTS["E7"]
@@ -56,14 +60,52 @@ def _records(learner, scratch_at=20, transfer_at=4, floor=0.001, first=0.02, ini
     return recs
 
 
+def test_e7_select_compares_variants_on_cases_e7_does_not_report():
+    select = EXPERIMENTS.get("E7-select")
+    assert not select.in_default
+    specs = select.runs((0, 1, 2, 3, 4))
+    assert {s.learner for s in specs} == set(SELECT_LEARNERS)
+    assert {s.target for s in specs} == {"arm3"}  # E7 reports the youbot and the pincher
+    assert {s.seed for s in specs if s.init != "scratch"} == {0, 1, 2, 3, 4}
+    assert not {s.target for s in specs} & {t for _, t in E7.pairs}
+
+
+def test_selection_takes_the_smallest_mean_summed_error_and_keeps_the_default_on_a_tie():
+    from interrobot.experiments.suite.e7 import selection
+
+    select = EXPERIMENTS.get("E7-select")
+    names = ("lgp", "lgp:w_gen=0.7", "lgp:w_gen=0.3", "issgpr", "issgpr:n_features=50")
+    exp = dataclasses.replace(select, learners=names)
+    levels = {"lgp": 2.0, "lgp:w_gen=0.7": 1.0, "lgp:w_gen=0.3": 1.0, "issgpr": 1.0,
+              "issgpr:n_features=50": 1.0}  # fmt: skip
+    records = [r for n, v in levels.items() for r in _select_records(exp, n, v)]
+    rows = {r["learner"]: r for r in selection(group_records(records), exp)}
+    assert [n for n, r in rows.items() if r["chosen"]] == ["lgp:w_gen=0.7", "issgpr"]  # tie: default, else first listed
+    assert rows["lgp"]["score_mm"] == pytest.approx(2 * rows["lgp:w_gen=0.7"]["score_mm"])
+    # a candidate missing a cell is not eligible
+    rows = selection(group_records(records[1:]), exp)
+    assert rows[0]["score_mm"] == float("inf") and not rows[0]["chosen"]
+
+
+def _select_records(exp, learner, level):
+    """One record per run of ``exp`` for ``learner``: errors ``level`` mm in every trial."""
+    out = []
+    for spec in exp.runs((0, 1)):
+        if spec.learner == learner:
+            errors = list(np.full(spec.n_trials, level * 1e-3))
+            out.append(_record(spec.target, spec.star, spec.init, errors, learner, spec.seed,
+                               spec.source, spec.latent_dim))  # fmt: skip
+    return out
+
+
 def test_e7_grid_is_each_learner_s_e1_grid():
     specs = E7.runs((5, 6), learner="ignored-by-e7")
     assert {s.learner for s in specs} == set(E7.learners)
     for learner in E7.learners:
         mine = [s for s in specs if s.learner == learner]
-        # 4 scratch + 2 seeds x 4 (target, star) x (random, transfer-pa)
-        assert len(mine) == 4 + 2 * 4 * 2
-        assert {s.init for s in mine} == {"scratch", "random", "transfer-pa"}
+        # 4 scratch + 2 seeds x 4 (target, star) x (random, transfer-pa, issue 15's method)
+        assert len(mine) == 4 + 2 * 4 * 3
+        assert {s.init for s in mine} == {"scratch", "random", "transfer-pa", *TRANSFER_CHOSEN}
         assert {s.seed for s in mine if s.init != "scratch"} == {5, 6}
     assert len({s.key for s in specs}) == len(specs)
 

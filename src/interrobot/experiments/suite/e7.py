@@ -303,7 +303,8 @@ def selection(groups, exp: Experiment) -> list[dict]:
     """The selection rule of docs/protocol.md (E7-select): per learner family (the name before
     ``:``), the candidate with the smallest mean summed 30-trial error over the grid's cells
     (each target, star and initialisation; a seeded cell averaged over its seeds). A candidate
-    missing a cell is not eligible; ties go to the family's registered default."""
+    missing a cell is not eligible; a tie goes to the family's registered default, else to the
+    candidate listed first."""
     rows = []
     for learner in exp.learners:
         cells = [(t, s, i) for t in _targets(exp) for s in exp.stars for i in exp.inits]
