@@ -80,7 +80,8 @@ def test_selection_takes_the_smallest_mean_summed_error_and_keeps_the_default_on
               "issgpr:n_features=50": 1.0}  # fmt: skip
     records = [r for n, v in levels.items() for r in _select_records(exp, n, v)]
     rows = {r["learner"]: r for r in selection(group_records(records), exp)}
-    assert [n for n, r in rows.items() if r["chosen"]] == ["lgp:w_gen=0.7", "issgpr"]  # tie: default, else first listed
+    # a tie: the default (issgpr), else the candidate listed first (w_gen=0.7)
+    assert [n for n, r in rows.items() if r["chosen"]] == ["lgp:w_gen=0.7", "issgpr"]
     assert rows["lgp"]["score_mm"] == pytest.approx(2 * rows["lgp:w_gen=0.7"]["score_mm"])
     # a candidate missing a cell is not eligible
     rows = selection(group_records(records[1:]), exp)

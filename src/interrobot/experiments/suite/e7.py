@@ -204,7 +204,8 @@ def report(ctx, exp: Experiment):
     write_csv(os.path.join(ctx.out, f"{exp.name}_learners.csv"), rows)
     lines = [
         "Hyper-parameters: each learner's registered defaults (LWPR: the paper's Table I; "
-        "I-SSGPR and LGP: chosen by E7-select on arm3, seeds 0-4, docs/protocol.md). Trials to converge: against the learner's own scratch θ, and "
+        "I-SSGPR and LGP: chosen by E7-select on arm3, seeds 0-4, docs/protocol.md). "
+        "Trials to converge: against the learner's own scratch θ, and "
         "against LWPR's θ (the same bar for every learner); summed error: Σ over trials of the "
         "trial's RMS error; s/trial: wall time of one online trial; init: offline "
         "pre-training (babbling or transfer and the fit) [s].",
