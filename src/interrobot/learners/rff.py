@@ -474,15 +474,16 @@ def default_issgpr(spec, traj) -> ISSGPR:
 
     Inputs are scaled by the task's range (:func:`interrobot.learners.base.norm_in_for`'s
     rule) and outputs by the robot's torque limits; from scratch the length scale is 1 range and
-    σn²/σf² = 1e-2 (tuned on seeds 0-4, docs/learners.md); a first batch of ≥ 100 samples
-    replaces them by the marginal-likelihood optimum.
+    σn²/σf² = 1e-2; a first batch of ≥ 100 samples replaces them by the marginal-likelihood
+    optimum. The number of frequencies was chosen by E7-select (docs/protocol.md).
 
     Args:
         spec: The robot's :class:`~interrobot.robots.spec.RobotSpec`.
         traj: The task's :class:`~interrobot.trajectories.JointTrajectory`.
     """
     norm_in, norm_out = task_scales(spec, traj)
-    return ISSGPR(n_features=100, norm_in=norm_in, norm_out=norm_out)
+    # D = 200 frequencies (400 features): chosen by E7-select (arm3, seeds 0-4; docs/learners.md).
+    return ISSGPR(n_features=200, norm_in=norm_in, norm_out=norm_out)
 
 
 #: Registry key ``rff`` keeps working: it is I-SSGPR with the defaults above.

@@ -375,6 +375,11 @@ SELECT_LEARNERS = (
     "lgp:length_scale=0.5,min_length_scale=0.5",
     "lgp:length_scale=0.3,min_length_scale=0.3",
     "lgp:length_scale=0.5,min_length_scale=0.5,w_gen=0.7",
+    # Round 2, added after round 1's arm3 scratch runs left every LGP candidate 2-12x above
+    # LWPR's trial-30 error: more samples per local model, or more (narrower) local models.
+    "lgp:max_local=300",
+    "lgp:w_gen=0.9",
+    "lgp:max_local=300,w_gen=0.9",
 )
 EXPERIMENTS.add(
     "E7-select",
