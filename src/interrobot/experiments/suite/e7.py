@@ -324,20 +324,26 @@ def selection(groups, exp: Experiment) -> list[dict]:
     return rows
 
 
+def _chosen_mark(row: dict) -> str:
+    if row["learner"] == PAPER_LEARNER:
+        return "Table I"
+    return "**yes**" if row["chosen"] else ""
+
+
 def select_report(ctx, exp: Experiment):
     """E7-select: the candidates' table, the chosen setting per family, and E7's own tables."""
     rows = selection(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_selection.csv"), rows)
     lines = [
         "Selection rule (docs/protocol.md, declared before the runs): per learner, the setting "
-        "with the smallest mean summed error of the 30 trials over the cells below (seeded "
-        "cells: mean over the seeds given, 0-4 for the registered defaults). These cases "
-        "(target arm3) are not among E7's reported ones.",
+        "with the smallest mean summed error of the 30 trials over the cells below (a seeded "
+        "cell: mean over its seeds, 0-4). These cases (target arm3) are not among E7's "
+        "reported ones. LWPR is not tuned (the paper's Table I): its row is for comparison.",
         "",
         "| candidate | mean summed error [mm] | cells | chosen |",
         "|---|---|---|---|",
         *(f"| `{r['learner']}` | {r['score_mm']:.1f} | {r['cells']}/{r['of']} | "
-          f"{'**yes**' if r['chosen'] else ''} |" for r in rows),  # fmt: skip
+          f"{_chosen_mark(r)} |" for r in rows),  # fmt: skip
         "",
     ]
     more, table = report(ctx, exp)
