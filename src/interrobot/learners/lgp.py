@@ -568,8 +568,8 @@ def default_lgp(spec, traj) -> LocalGPR:
 
     Inputs are scaled by the task's range and outputs by the torque limits
     (:func:`interrobot.learners.rff.task_scales`); from scratch the length scale is 1 range and
-    σn²/σf² = 1e-2 (tuned on seeds 0-4, docs/learners.md); a first batch of ≥ 100 samples
-    replaces them by the marginal-likelihood optimum.
+    σn²/σf² = 1e-2; a first batch of ≥ 100 samples replaces them by the marginal-likelihood
+    optimum. ``max_local`` and ``w_gen`` were chosen by E7-select (docs/protocol.md).
 
     Args:
         spec: The robot's :class:`~interrobot.robots.spec.RobotSpec`.
@@ -578,4 +578,6 @@ def default_lgp(spec, traj) -> LocalGPR:
     from interrobot.learners.rff import task_scales
 
     norm_in, norm_out = task_scales(spec, traj)
-    return LocalGPR(norm_in=norm_in, norm_out=norm_out)
+    # 300 samples per local model and w_gen 0.9 (more, narrower models): chosen by E7-select
+    # (arm3, seeds 0-4; docs/learners.md); the class defaults (100, 0.5) were 2.3x worse there.
+    return LocalGPR(max_local=300, w_gen=0.9, norm_in=norm_in, norm_out=norm_out)
