@@ -168,10 +168,12 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
     if not panels:
         return None
     styles = ["-", ":", "--", "-."]
+    colours = plt.get_cmap("tab10" if len(exp.learners) <= 10 else "tab20").colors
     ncol = min(2, len(panels))
     nrow = (len(panels) + ncol - 1) // ncol
     fig, axes = plt.subplots(nrow, ncol, figsize=(6.2 * ncol, 4.4 * nrow), squeeze=False,
                              layout="constrained")  # fmt: skip
+    legend = {}
     for ax, (target, star) in zip(axes.flat, panels, strict=False):
         for i, learner in enumerate(exp.learners):
             for j, init in enumerate(exp.inits):
@@ -179,17 +181,21 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
                 if g is None:
                     continue
                 e = g.errors * 1e3
-                ax.plot(np.arange(1, e.shape[1] + 1), e.mean(axis=0), color=f"C{i}",
-                        ls=styles[j % len(styles)], lw=1.5,
-                        label=f"{LEARNERS.get(learner).label}, {_label(init)}")  # fmt: skip
+                label = f"{LEARNERS.get(learner).label}, {_label(init)}"
+                (line,) = ax.plot(np.arange(1, e.shape[1] + 1), e.mean(axis=0),
+                                  color=colours[i % len(colours)], ls=styles[j % len(styles)],
+                                  lw=1.5)  # fmt: skip
+                legend.setdefault(label, line)
         ax.set_yscale("log")
         ax.set_xlabel("trial")
         ax.set_ylabel("end-effector RMS error [mm]")
         ax.set_title(f"{target}, Star {star}")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, ncol=2)
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
+    # One legend for all panels, below them: with many cells it would cover a panel's curves.
+    fig.legend(list(legend.values()), list(legend), loc="outside lower center", fontsize=7,
+               ncol=2 if len(legend) > 8 else 3)  # fmt: skip
     fig.suptitle(f"{exp.name}: learners × initialisations (mean over seeds)")
     path = os.path.join(out, f"{exp.name}_learning.png")
     save_figure(fig, path)
@@ -370,21 +376,23 @@ EXPERIMENTS.add(
 )
 
 #: Hyper-parameter candidates of the learners beyond LWPR (LWPR keeps the paper's Table I), each
-#: family's registered default first; compared by ``selection`` on seeds 0-4 (E7-select).
+#: family's default before the selection first. Every setting a candidate differs in from any
+#: default, before or after the selection, is spelt out: a variant is relative to the current
+#: default, and a run's key names the variant, not every setting.
 SELECT_LEARNERS = (
     "lwpr",
-    "issgpr",
+    "issgpr:n_features=100",
     "issgpr:n_features=200",
-    "issgpr:length_scale=0.5,min_length_scale=0.5",
+    "issgpr:length_scale=0.5,min_length_scale=0.5,n_features=100",
     "issgpr:length_scale=0.5,min_length_scale=0.5,n_features=200",
-    "lgp",
-    "lgp:length_scale=0.5,min_length_scale=0.5",
-    "lgp:length_scale=0.3,min_length_scale=0.3",
-    "lgp:length_scale=0.5,min_length_scale=0.5,w_gen=0.7",
+    "lgp:max_local=100,w_gen=0.5",
+    "lgp:length_scale=0.5,max_local=100,min_length_scale=0.5,w_gen=0.5",
+    "lgp:length_scale=0.3,max_local=100,min_length_scale=0.3,w_gen=0.5",
+    "lgp:length_scale=0.5,max_local=100,min_length_scale=0.5,w_gen=0.7",
     # Round 2, added after round 1's arm3 scratch runs left every LGP candidate 2-12x above
     # LWPR's trial-30 error: more samples per local model, or more (narrower) local models.
-    "lgp:max_local=300",
-    "lgp:w_gen=0.9",
+    "lgp:max_local=300,w_gen=0.5",
+    "lgp:max_local=100,w_gen=0.9",
     "lgp:max_local=300,w_gen=0.9",
 )
 EXPERIMENTS.add(
