@@ -14,7 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from interrobot.exceptions import InvalidParameterError, UnreachableTargetError
+from interrobot.exceptions import (
+    InvalidInputError,
+    InvalidParameterError,
+    UnreachableTargetError,
+)
 from interrobot.robots.spec import StarSpec
 
 
@@ -138,6 +142,25 @@ def star_frame_to_world(star: StarSpec, points: np.ndarray) -> np.ndarray:
     return star.center_array + star.ray_length * points @ star.rotation_matrix.T
 
 
+def period_rate(x: np.ndarray, dt: float) -> np.ndarray:
+    """Mean rate of change of ``x`` over each control period, Δx / dt, shape (N-1, ...): how a
+    measured sample's q̈ is defined (the change of q̇ over the period, ``Robot.step``)."""
+    return np.diff(x, axis=0) / dt
+
+
+def states_from_positions(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, q̇, q̈) of a sampled joint path from its positions alone, with the meaning of a
+    measured sample: q̇ at the sample time (central differences, one-sided at the ends) and q̈
+    the mean acceleration over the period (:func:`period_rate` of q̇). The last sample has no
+    q̈, so each array has N-1 rows. One path only: differences across two trials are meaningless.
+    """
+    q = np.asarray(q, dtype=float)
+    if q.ndim != 2 or len(q) < 3:
+        raise InvalidInputError(f"q must be (N, n) with N >= 3 samples, got shape {q.shape}")
+    qd = np.gradient(q, dt, axis=0)
+    return q[:-1], qd[:-1], period_rate(qd, dt)
+
+
 @dataclass
 class JointTrajectory:
     """A joint-space trajectory sampled at the control rate, with its spline for set-points.
@@ -171,7 +194,7 @@ class JointTrajectory:
         This is the acceleration a measured training sample carries (the change of velocity
         over the period), so the feed-forward is queried with the same quantity.
         """
-        return np.diff(self.qd, axis=0) / (self.t[1] - self.t[0])
+        return period_rate(self.qd, self.t[1] - self.t[0])
 
     def setpoints(self, n_substeps: int) -> tuple[np.ndarray, np.ndarray]:
         """PID set-points at every physics step: q and q̇, each of shape (N, n_substeps, n)."""

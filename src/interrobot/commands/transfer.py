@@ -44,7 +44,7 @@ def add_parser(sub) -> None:
     )
     from interrobot.experiments.inits import INITS
 
-    methods = [n for n in INITS.names() if INITS.get(n).transfer is not None]
+    methods = [n for n in INITS.names() if INITS.get(n).transfer and not INITS.get(n).diagnostic]
     p.add_argument(
         "--method",
         choices=methods,

@@ -9,6 +9,9 @@ spent for it (counted in training time) and statistics for the run record.
 - ``transfer-<map>`` for every registered map (:data:`interrobot.transfer.MAPS`): trained on a
   source robot's scratch experience of the same star, mapped into the target's domain by the map
   fitted on correspondences.
+- ``ablate-*``: diagnostics, not methods (issue 15): the paper's PA transfer with one part of
+  the transferred samples replaced, to tell which part limits it (``diagnostic=True``: never a
+  selection candidate, not offered by ``transfer --method``).
 
 A new initialisation is a ``prepare`` function plus one ``INITS.add`` line.
 """
@@ -83,6 +86,9 @@ class Initialisation:
     map: The transfer map it uses (``transfer-<map>``), else None.
     description: One line for ``--help``.
     transfer: What a transfer initialisation transfers (None: the paper's, with ``map``).
+    diagnostic: An ablation for the report's diagnosis, not a transfer method (it may use what
+        a real target does not have, such as its own dynamics model): never a candidate when
+        methods are selected, not offered by ``transfer --method``.
     """
 
     prepare: Callable[[Store, RunSpec, Any], Prepared]
@@ -93,6 +99,7 @@ class Initialisation:
     map: str | None = None
     description: str = ""
     transfer: TransferSettings | None = None
+    diagnostic: bool = False
 
     def settings(self) -> TransferSettings:
         return self.transfer if self.transfer is not None else TransferSettings(self.map)
@@ -286,3 +293,87 @@ _method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discount
         map="pa", strength=0.3)  # fmt: skip
 _method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",
         map="ridge", extra_sources=("arm3",))  # fmt: skip
+
+
+# Beside E6's candidates: the paper's map with the source's last 5 trials (issue 15's table).
+_method("transfer-pa-last5", "PA, last 5", "the paper's map, the source's last 5 trials only",
+        map="pa", last=5)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- ablations (E6-ablate)
+def _ablation_base(store: Store, spec: RunSpec):
+    """The paper's transferred samples of the run (its one source) as ablations start from: X, τ,
+    the stats, the rows per source trial and the target robot."""
+    from interrobot.robots import load_robot
+
+    X, tau, stats = _mapped_experience(store, spec, spec.source)
+    per_trial = stats["n_transferred"] // stats.pop("n_source_trials_used")
+    return X, tau, stats, per_trial, load_robot(spec.target)
+
+
+def true_torques(robot, X: np.ndarray) -> np.ndarray:
+    """The robot's own inverse dynamics (``mj_inverse``) at every row of X = (q, q̇, q̈)."""
+    return np.array([robot.inverse_dynamics(*np.split(x, 3)) for x in X])
+
+
+def derived_velocity_samples(X: np.ndarray, tau: np.ndarray, per_trial: int, dt: float):
+    """Each trial's mapped q with q̇ and q̈ recomputed from it (:func:`states_from_positions`),
+    beside the mapped torques of the same rows (each trial loses its last row)."""
+    from interrobot.trajectories import states_from_positions
+
+    n = X.shape[1] // 3
+    xs, taus = [], []
+    for start in range(0, len(X), per_trial):
+        xs.append(np.hstack(states_from_positions(X[start : start + per_trial, :n], dt)))
+        taus.append(tau[start : start + per_trial - 1])
+    return np.vstack(xs), np.vstack(taus)
+
+
+def _change(new: np.ndarray, old: np.ndarray) -> float:
+    """How far the replaced part was from its replacement: normalised MSE, mean over columns."""
+    from interrobot.transfer import normalised_mse
+
+    return float(np.mean(normalised_mse(new, old)))
+
+
+def _ablate_true_torques(store: Store, spec: RunSpec, learner) -> Prepared:
+    X, tau, stats, _, robot = _ablation_base(store, spec)
+    true = true_torques(robot, X)
+    stats["ablation_replaced_nmse"] = _change(true, tau)  # the mapped labels' error
+    pretrain(learner, X, true)
+    return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
+
+
+def _ablate_derived_velocities(store: Store, spec: RunSpec, learner) -> Prepared:
+    X, tau, stats, per_trial, robot = _ablation_base(store, spec)
+    X_new, tau_new = derived_velocity_samples(X, tau, per_trial, robot.control_dt)
+    n = X.shape[1] // 3
+    keep = np.ones(len(X), dtype=bool)
+    keep[per_trial - 1 :: per_trial] = False  # the rows derived_velocity_samples keeps
+    stats["ablation_replaced_nmse"] = _change(X_new[:, n:], X[keep, n:])  # mapped q̇, q̈'s error
+    stats["n_transferred"] = int(len(X_new))
+    pretrain(learner, X_new, tau_new)
+    return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
+
+
+def _ablation(name: str, prepare, label: str, description: str) -> None:
+    INITS.add(
+        name,
+        Initialisation(
+            prepare,
+            label,
+            needs_source=True,
+            needs=(TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH),
+            description=description,
+            transfer=TransferSettings(map="pa"),
+            diagnostic=True,
+        ),
+    )
+
+
+# Oracle: labels from the target's own dynamics model, which transfer exists to avoid needing.
+_ablation("ablate-true-torques", _ablate_true_torques, "PA states, true torques",
+          "diagnostic: the paper's mapped states, labelled by the target's mj_inverse")  # fmt: skip
+# The mapped torques are kept as labels, as in issue 15's table: only the states change.
+_ablation("ablate-derived-velocities", _ablate_derived_velocities, "PA q, derived q̇ q̈",
+          "diagnostic: the paper's mapped q with q̇, q̈ as its time derivatives")  # fmt: skip

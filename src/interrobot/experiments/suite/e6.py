@@ -27,19 +27,11 @@ from interrobot.experiments.registry import EXPERIMENTS, Experiment
 GOAL = {"ratio": 0.5, "excess": 0.5, "robust": 0.5, "final": 1.05}
 
 
-def _source(exp: Experiment, target: str) -> str:
-    return next(s for s, t in exp.pairs if t == target)
-
-
 def _cells(groups, exp: Experiment, target: str, init: str):
     """(the init's cells, scratch cells) over the experiment's stars, or None."""
-    transfer = init.startswith("transfer")
-    cells = [
-        find_group(groups, target, s, init, exp.planar,
-                   _source(exp, target) if transfer else None,
-                   exp.latent_dims[0] if transfer else None)
-        for s in exp.stars
-    ]  # fmt: skip
+    from interrobot.experiments.tables import cell
+
+    cells = [cell(groups, exp, target, s, init) for s in exp.stars]
     scratch = [find_group(groups, target, s, "scratch", exp.planar) for s in exp.stars]
     if any(c is None for c in cells + scratch):
         return None
@@ -274,9 +266,17 @@ E1_PAIRS = (("pincher", "youbot"), ("youbot", "pincher"))
 GOAL_CLAIM = "beyond the paper: a new robot should need half the robot time (issue 15)"
 
 
-def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str) -> None:
+def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str, *,
+         report=report, claims=claims, diagnostics: bool = False) -> None:  # fmt: skip
     """Register one experiment of this family: scratch, random and the paper's transfer beside
-    ``methods``, analysed by this module, run by name only."""
+    ``methods``, analysed by this module (or the given ``report``/``claims``), run by name only.
+    Diagnostic initialisations (ablations, oracles) are refused unless ``diagnostics``: they are
+    never candidates for a method."""
+    from interrobot.exceptions import InvalidParameterError
+
+    bad = [m for m in methods if INITS.get(m).diagnostic]
+    if bad and not diagnostics:
+        raise InvalidParameterError(f"{name}: {', '.join(bad)} are diagnostics, not methods")
     EXPERIMENTS.add(
         name,
         Experiment(
