@@ -172,6 +172,8 @@ def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
     for source, target in exp.pairs:
         seeds = sorted({r["spec"]["seed"] for g in ctx.groups.values() if g.target == target
                         and g.init != "scratch" for r in g.records})  # fmt: skip
+        if not seeds:  # a partial grid (--quick, an interrupted run) has no runs of this pair
+            continue
         for name in maps:
             errs = []
             for seed in seeds:
@@ -206,7 +208,7 @@ def report(ctx, exp: Experiment):
         "plateau), babbling counted once, over scratch's; ≤ 0.5 at every level is the goal. "
         "Excess error: the area between the learning curve and the plateau, saving vs scratch. "
         "Robust rule: a centred running median of 3 trials must stay ≤ θ. Definitions in "
-        "docs/protocol.md; settings chosen on seeds 0-4.",
+        "docs/protocol.md; " + exp.options.get("selection", "settings chosen on seeds 0-4."),
         "",
         *md,
         "",
@@ -267,9 +269,11 @@ GOAL_CLAIM = "beyond the paper: a new robot should need half the robot time (iss
 
 
 def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str, *,
-         report=report, claims=claims, diagnostics: bool = False) -> None:  # fmt: skip
+         report=report, claims=claims, diagnostics: bool = False,
+         options: dict | None = None) -> None:  # fmt: skip
     """Register one experiment of this family: scratch, random and the paper's transfer beside
-    ``methods``, analysed by this module (or the given ``report``/``claims``), run by name only.
+    ``methods``, analysed by this module (or the given ``report``/``claims``, ``options`` for
+    the analysis: ``selection``, how the settings were chosen), run by name only.
     Diagnostic initialisations (ablations, oracles) are refused unless ``diagnostics``: they are
     never candidates for a method."""
     from interrobot.exceptions import InvalidParameterError
@@ -291,6 +295,7 @@ def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: 
             report=report,
             in_sensitivity=False,
             in_default=False,
+            options=options or {},
         ),
     )
 

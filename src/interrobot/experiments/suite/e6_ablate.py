@@ -169,4 +169,5 @@ def claims(groups, exp: Experiment) -> list[dict]:
 
 e6._add(NAME, "ablations of the paper's transfer (diagnosis), youbot <-> pincher, d = 16",
         e6.E1_PAIRS, ABLATIONS, 16, "issue 15's diagnosis: what limits the paper's transfer",
-        report=report, claims=claims, diagnostics=True)  # fmt: skip
+        report=report, claims=claims, diagnostics=True,
+        options={"selection": "nothing is chosen here: the runs are diagnostics."})  # fmt: skip
