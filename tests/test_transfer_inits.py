@@ -75,6 +75,20 @@ def test_e6_summary_measures_a_known_halving():
     assert meets_goal(s) == bool(np.all(expected <= 0.5) and s["robust"].mean() >= 0.5)
 
 
+def test_e6_summary_pairs_the_stars_by_seed_in_a_partial_grid():
+    scratch = list(np.r_[np.linspace(8, 1.0, 20), np.ones(10)] * 1e-3)
+    good, bad = list(np.full(30, 1.2e-3)), list(np.full(30, 9e-3))
+    recs = [_rec("youbot", star, "scratch", scratch) for star in ("1", "2")]
+    recs += [_rec("youbot", "1", "transfer-ridge", e, seed, "pincher", 16)
+             for seed, e in ((1, bad), (0, good), (2, good))]  # fmt: skip
+    recs += [_rec("youbot", "2", "transfer-ridge", e, seed, "pincher", 16)
+             for seed, e in ((0, good), (1, bad))]  # seed 2 not run yet  # fmt: skip
+    s = summary(group_records(recs), EXPERIMENTS["E6"], "youbot", "transfer-ridge")
+    assert s["seeds"] == 2
+    assert s["final_worst"] == pytest.approx(9.0)  # seed 1 on both stars, never mixed with 0
+    assert sorted(s["excess"])[1] > 0.9 and sorted(s["excess"])[0] < 0
+
+
 def test_transfer_command_offers_the_methods_beyond_the_paper():
     from interrobot.cli import build_parser
 

@@ -47,9 +47,13 @@ def summary(groups, exp: Experiment, target: str, init: str) -> dict | None:
     cells, scratch = found
     s_err = [g.errors[0] for g in scratch]
     T, B = cells[0].trial_length, cells[0].babbling_time
+    # Stars paired by seed: a partial grid may lack a star's run, or hold them in another order.
+    by_seed = [
+        dict(zip((r["spec"]["seed"] for r in g.records), g.errors, strict=True)) for g in cells
+    ]
     rows = []
-    for i in range(len(cells[0].records)):
-        e = [g.errors[i] for g in cells]
+    for seed in sorted(set.intersection(*(set(d) for d in by_seed))):
+        e = [d[seed] for d in by_seed]
         rows.append(
             {
                 "ratio": time_to_accuracy_ratio(e, s_err, T, B),
