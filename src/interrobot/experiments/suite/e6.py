@@ -27,19 +27,11 @@ from interrobot.experiments.registry import EXPERIMENTS, Experiment
 GOAL = {"ratio": 0.5, "excess": 0.5, "robust": 0.5, "final": 1.05}
 
 
-def _source(exp: Experiment, target: str) -> str:
-    return next(s for s, t in exp.pairs if t == target)
-
-
 def _cells(groups, exp: Experiment, target: str, init: str):
     """(the init's cells, scratch cells) over the experiment's stars, or None."""
-    transfer = init.startswith("transfer")
-    cells = [
-        find_group(groups, target, s, init, exp.planar,
-                   _source(exp, target) if transfer else None,
-                   exp.latent_dims[0] if transfer else None)
-        for s in exp.stars
-    ]  # fmt: skip
+    from interrobot.experiments.tables import cell
+
+    cells = [cell(groups, exp, target, s, init) for s in exp.stars]
     scratch = [find_group(groups, target, s, "scratch", exp.planar) for s in exp.stars]
     if any(c is None for c in cells + scratch):
         return None
@@ -55,9 +47,13 @@ def summary(groups, exp: Experiment, target: str, init: str) -> dict | None:
     cells, scratch = found
     s_err = [g.errors[0] for g in scratch]
     T, B = cells[0].trial_length, cells[0].babbling_time
+    # Stars paired by seed: a partial grid may lack a star's run, or hold them in another order.
+    by_seed = [
+        dict(zip((r["spec"]["seed"] for r in g.records), g.errors, strict=True)) for g in cells
+    ]
     rows = []
-    for i in range(len(cells[0].records)):
-        e = [g.errors[i] for g in cells]
+    for seed in sorted(set.intersection(*(set(d) for d in by_seed))):
+        e = [d[seed] for d in by_seed]
         rows.append(
             {
                 "ratio": time_to_accuracy_ratio(e, s_err, T, B),
@@ -180,6 +176,8 @@ def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
     for source, target in exp.pairs:
         seeds = sorted({r["spec"]["seed"] for g in ctx.groups.values() if g.target == target
                         and g.init != "scratch" for r in g.records})  # fmt: skip
+        if not seeds:  # a partial grid (--quick, an interrupted run) has no runs of this pair
+            continue
         for name in maps:
             errs = []
             for seed in seeds:
@@ -214,7 +212,7 @@ def report(ctx, exp: Experiment):
         "plateau), babbling counted once, over scratch's; ≤ 0.5 at every level is the goal. "
         "Excess error: the area between the learning curve and the plateau, saving vs scratch. "
         "Robust rule: a centred running median of 3 trials must stay ≤ θ. Definitions in "
-        "docs/protocol.md; settings chosen on seeds 0-4.",
+        "docs/protocol.md; " + exp.options.get("selection", "settings chosen on seeds 0-4."),
         "",
         *md,
         "",
@@ -274,9 +272,19 @@ E1_PAIRS = (("pincher", "youbot"), ("youbot", "pincher"))
 GOAL_CLAIM = "beyond the paper: a new robot should need half the robot time (issue 15)"
 
 
-def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str) -> None:
+def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: str, *,
+         report=report, claims=claims, diagnostics: bool = False,
+         options: dict | None = None) -> None:  # fmt: skip
     """Register one experiment of this family: scratch, random and the paper's transfer beside
-    ``methods``, analysed by this module, run by name only."""
+    ``methods``, analysed by this module (or the given ``report``/``claims``, ``options`` for
+    the analysis: ``selection``, how the settings were chosen), run by name only.
+    Diagnostic initialisations (ablations, oracles) are refused unless ``diagnostics``: they are
+    never candidates for a method."""
+    from interrobot.exceptions import InvalidParameterError
+
+    bad = [m for m in methods if INITS.get(m).diagnostic]
+    if bad and not diagnostics:
+        raise InvalidParameterError(f"{name}: {', '.join(bad)} are diagnostics, not methods")
     EXPERIMENTS.add(
         name,
         Experiment(
@@ -291,6 +299,7 @@ def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: 
             report=report,
             in_sensitivity=False,
             in_default=False,
+            options=options or {},
         ),
     )
 
