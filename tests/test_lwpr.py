@@ -281,6 +281,52 @@ def test_fit_equals_reset_plus_partial_fit_and_sample_by_sample():
         np.testing.assert_array_equal(other.n_receptive_fields_, a.n_receptive_fields_)
 
 
+def _smooth_stream(n_in: int, n_out: int, n: int, seed: int):
+    """Desired and measured inputs along a smooth path, as in the online loop (the measured one
+    a little off the desired one), and targets."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 4.0 * np.pi, n)[:, None]
+    f, ph = rng.uniform(0.5, 2.0, size=n_in), rng.uniform(0, 2 * np.pi, size=n_in)
+    Xd = 0.9 * np.sin(f * t + ph)
+    Xm = Xd + 0.01 * rng.normal(size=Xd.shape)
+    Y = np.stack([np.sin(3 * Xm[:, 0] + o) * np.cos(2 * Xm[:, -1]) for o in range(n_out)], axis=1)
+    return Xd, Xm, Y
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        dict(n_in=3, n_out=2),
+        dict(n_in=3, n_out=2, diag_only=False, meta=True),
+        dict(n_in=2, n_out=1, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
+        dict(n_in=3, n_out=2, diag_only=False, w_gen=0.2, w_prune=0.4, dist_gradient="full"),
+    ],
+    ids=str,
+)
+def test_single_sample_paths_with_candidate_cache_equal_the_full_scan(case):
+    """predict_one / update_one scan through the candidate cache; the batch calls scan every RF.
+    Along a smooth path (where the cache is reused) both give the same model, bit for bit."""
+    case = dict(case)
+    n_in, n_out = case.pop("n_in"), case.pop("n_out")
+    Xd, Xm, Y = _smooth_stream(n_in, n_out, 3000, seed=n_in)
+    a = LWPR(init_D=50.0, init_alpha=100.0, **case)
+    b = LWPR(init_D=50.0, init_alpha=100.0, **case)
+    a.partial_fit(Xm[:1], Y[:1])
+    b.partial_fit(Xm[:1], Y[:1])
+    listed_fewer = 0
+    for xd, xm, y in zip(Xd[1:], Xm[1:], Y[1:], strict=True):
+        np.testing.assert_array_equal(a.predict_one(xd), b.predict(xd[None])[0])
+        a.update_one(xm, y)
+        b.partial_fit(xm[None], y[None])
+        listed = a._cint[1 + n_out :]
+        listed_fewer += bool(a._cint[0]) and bool((listed < a.n_receptive_fields_).any())
+    assert a.n_receptive_fields_.max() > 20 and listed_fewer > 1000  # the cache was in use
+    if case.get("w_prune"):
+        assert a.n_pruned_.sum() > 0
+    for name in ("rf_c", "rf_M", "rf_mat", "rf_vec", "rf_sc", "rf_int", "n_rf", "n_pruned"):
+        np.testing.assert_array_equal(getattr(a, "_s_" + name), getattr(b, "_s_" + name))
+
+
 def test_deterministic():
     X, Y = _stream(3, 1, 300, seed=4)
     p1 = LWPR(diag_only=False).fit(X, Y).predict(X)

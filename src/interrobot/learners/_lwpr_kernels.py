@@ -213,6 +213,99 @@ def workspace_rows(n: int) -> int:
     return W_XRES + 2 * n
 
 
+# Candidate cache of the single-sample paths (the online loop): at a point x0 it lists, per
+# output, every RF that can be active anywhere within `radius` of x0; while the queries stay in
+# that ball only those RFs (and any created since) are scanned, instead of all of them. It never
+# changes a result: by the triangle inequality |M(x - c)| >= |M(x0 - c)| - L |x - x0|, with L
+# >= |M| (the largest |M_ii| for a diagonal M, the Frobenius norm sqrt(trace D) else), so an RF
+# left out has q > q_stop everywhere in the ball, as the full scan would have found; the listed
+# RFs are visited in index order, as in the full scan. Only listed RFs change their metric there
+# (an RF updated is active, so listed), so the bounds of the others stay valid; a pruning (slots
+# move) or any batch call clears the cache. Derived, per process: never saved.
+# cint = [valid, then per output the RF count at the build (RFs from there on are scanned
+# anyway), then per output the number of listed RFs]; cidx[o, :count] the listed RFs, ascending;
+# cfl = [radius, x0 (n)]. CACHE_SLACK covers round-off in the bounds (relative, generous).
+CACHE_SLACK = 1e-9
+
+
+def cache_ints(n_out: int) -> int:
+    return 1 + 2 * n_out
+
+
+@_jit_inline
+def _q_stop_update(fprm):
+    """q beyond which an RF matters neither for the update nor for creation (inheriting a
+    neighbour's metric needs w > 0.1 * w_gen)."""
+    return _q_limit(min(W_ACTIVE, 0.1 * fprm[F_W_GEN]), int(fprm[F_KERNEL]))
+
+
+@_jit_inline
+def _metric_bound(o, k, rf_md, rf_mat, diag_only):
+    """An upper bound of the operator norm of RF k's M (times 1 + CACHE_SLACK)."""
+    n = rf_md.shape[2]
+    b = 0.0
+    if diag_only:
+        for i in range(n):
+            v = abs(rf_md[o, k, i])
+            if v > b:
+                b = v
+    else:
+        for i in range(n):
+            b += rf_mat[o, k, D_, i, i]
+        b = math.sqrt(b)
+    return b * (1.0 + CACHE_SLACK)
+
+
+@_jit
+def _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx):
+    """Make the candidate cache valid at xn: keep it if xn is inside its ball, else rebuild it
+    around xn (one scan over all RFs, stopping early as the plain scan does)."""
+    n = xn.shape[0]
+    n_out = n_rf.shape[0]
+    radius = cfl[0]
+    if cint[0] == 1:
+        d2 = 0.0
+        for j in range(n):
+            d = xn[j] - cfl[1 + j]
+            d2 += d * d
+        if math.sqrt(d2) * (1.0 + CACHE_SLACK) <= radius:
+            return
+    diag_only = fprm[F_DIAG_ONLY] > 0.5
+    r_stop = math.sqrt(_q_stop_update(fprm)) * (1.0 + CACHE_SLACK)
+    for j in range(n):
+        cfl[1 + j] = xn[j]
+    for o in range(n_out):
+        m = 0
+        for k in range(n_rf[o]):
+            lim = r_stop + radius * _metric_bound(o, k, rf_md, rf_mat, diag_only)
+            lim2 = lim * lim * (1.0 + CACHE_SLACK)
+            if _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, lim2, dx) <= lim2:
+                cidx[o, m] = k
+                m += 1
+        cint[1 + o] = n_rf[o]
+        cint[1 + n_out + o] = m
+    cint[0] = 1
+
+
+@_jit_inline
+def _scan_count(o, cached, n_rf, cint):
+    """RFs of output o to visit: (number listed in the cache, first RF after them, total)."""
+    if not cached:
+        return 0, 0, n_rf[o]
+    n_out = n_rf.shape[0]
+    n_c = cint[1 + n_out + o]
+    tail = cint[1 + o]
+    return n_c, tail, n_c + n_rf[o] - tail
+
+
+@_jit_inline
+def _scan_rf(j, o, n_c, tail, cidx):
+    """The j-th RF to visit: the cache's list, then every RF created since the build."""
+    if j < n_c:
+        return cidx[o, j]
+    return tail + (j - n_c)
+
+
 @_jit
 def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws):
     """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place).
@@ -596,20 +689,24 @@ def _update_output(
     rf_int,
     ws,
     dx,
+    cached,
+    cidx,
+    cint,
 ):
-    """Update every active RF of output o with (xn, yn), then create or prune one RF."""
+    """Update every active RF of output o with (xn, yn), then create or prune one RF; with
+    `cached`, only the RFs the candidate cache lists are visited (the same ones that matter)."""
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
     w_gen = fprm[F_W_GEN]
     w_prune = fprm[F_W_PRUNE]
-    # RFs below these activations matter neither for the update nor for creation (inheriting a
-    # neighbour's metric needs w > 0.1 * w_gen).
-    q_stop = _q_limit(min(W_ACTIVE, 0.1 * w_gen), kernel)
+    q_stop = _q_stop_update(fprm)
     w_max = 0.0
     k_max = -1
     w_sec = 0.0
     k_sec = -1
-    for k in range(n_rf[o]):
+    n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+    for j in range(n_visit):
+        k = _scan_rf(j, o, n_c, tail, cidx)
         q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
         if q > q_stop:
             continue
@@ -672,6 +769,7 @@ def _update_output(
             _copy_rf(o, last, victim, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int)
         n_rf[o] = last
         n_pruned[o] += 1
+        cint[0] = 0  # RF slots moved: the cache's lists are stale
 
 
 @_jit
@@ -679,6 +777,7 @@ def partial_fit_batch(
     X,
     Y,
     start,
+    cached,
     fprm,
     norm_in,
     norm_out,
@@ -696,11 +795,16 @@ def partial_fit_batch(
     rf_sc,
     rf_int,
     ws,
+    cidx,
+    cint,
+    cfl,
 ):
     """Sequential updates with samples X[start:], Y[start:]; returns the index of the first sample
     not processed: len(X), or earlier when some output has no free RF slot left (the caller grows
     the arrays and calls again); BAD_X / BAD_Y (and no change) if X / Y has a non-finite value.
-    gstat = [n_data, mean_x (n), var_x (n)] of the raw inputs."""
+    gstat = [n_data, mean_x (n), var_x (n)] of the raw inputs. `cached`: scan through the
+    candidate cache (cidx, cint, cfl; for samples that follow each other closely, as in the
+    online loop); otherwise every RF is scanned and the cache is cleared."""
     N, n = X.shape
     n_out = Y.shape[1]
     cap = rf_c.shape[1]
@@ -712,6 +816,8 @@ def partial_fit_batch(
         for o in range(n_out):
             if not math.isfinite(Y[i, o]):
                 return BAD_Y
+    if not cached:
+        cint[0] = 0
     dx = ws[W_DX]
     xn = ws[W_XN]
     for i in range(start, N):
@@ -728,6 +834,8 @@ def partial_fit_batch(
             gstat[1 + j] = m_new
             gstat[1 + n + j] += ((xj - m_old) * (xj - m_new) - gstat[1 + n + j]) / cnt
             xn[j] = xj / norm_in[j]
+        if cached:
+            _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx)
         for o in range(n_out):
             _update_output(
                 o,
@@ -748,6 +856,9 @@ def partial_fit_batch(
                 rf_int,
                 ws,
                 dx,
+                cached,
+                cidx,
+                cint,
             )
     return N
 
@@ -778,6 +889,7 @@ def predict_batch(
     want_conf,
     Yp,
     Conf,
+    cached,
     fprm,
     norm_in,
     norm_out,
@@ -790,11 +902,15 @@ def predict_batch(
     rf_sc,
     rf_int,
     ws,
+    cidx,
+    cint,
+    cfl,
 ):
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
     of the local predictions with local variances mse_cv_k * (1 + w_k * sum_r s_r^2 / SS_r).
-    Returns 0, or BAD_X (and writes nothing) if X has a non-finite value."""
+    Returns 0, or BAD_X (and writes nothing) if X has a non-finite value. `cached`: scan through
+    the candidate cache where the cutoff allows (not below the update's activation floor)."""
     N, n = X.shape
     n_out = n_rf.shape[0]
     diag_only = fprm[F_DIAG_ONLY] > 0.5
@@ -806,9 +922,13 @@ def predict_batch(
         for j in range(n):
             if not math.isfinite(X[i, j]):
                 return BAD_X
+    # The cache lists the RFs that can exceed the update's floor min(W_ACTIVE, 0.1 w_gen).
+    cached = cached and cutoff >= min(W_ACTIVE, 0.1 * fprm[F_W_GEN])
     for i in range(N):
         for j in range(n):
             xn[j] = X[i, j] / norm_in[j]
+        if cached:
+            _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx)
         for o in range(n_out):
             sw = 0.0
             sy = 0.0
@@ -817,7 +937,9 @@ def predict_batch(
             # local predictions agree and their variances are ~0 (young RFs), sv / sw - yp^2
             # about 0 would be pure cancellation, and its square root 1e-9 of noise.
             shift = 0.0
-            for k in range(n_rf[o]):
+            n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+            for j in range(n_visit):
+                k = _scan_rf(j, o, n_c, tail, cidx)
                 q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
                     continue

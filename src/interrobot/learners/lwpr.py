@@ -40,6 +40,10 @@ __all__ = ["LWPR", "load"]
 FILE_FORMAT = F.FILE_FORMAT
 FILE_VERSION = F.FILE_VERSION
 _INITIAL_CAPACITY = 16
+# Radius of the single-sample paths' candidate cache as a fraction of a new RF's reach (where its
+# activation falls below the update's floor); measured on the youbot and arm6 loops, see
+# docs/lwpr.md "Speed". Affects speed only, never a result.
+CACHE_RADIUS = 0.5
 # Largest |x / norm_in| and |y / norm_out| accepted: the kernels square and multiply these (sums
 # of squares, metric gradients), and at 1e154 a square overflows; realistic values are < 1e6.
 MAX_SCALE = 1e100
@@ -59,7 +63,7 @@ _STATE = (
     "rf_int",
 )
 # Derived per-process caches, never saved or pickled.
-_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2")
+_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl")
 _RF_ARRAYS = ("rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc", "rf_int")
 
 
@@ -232,17 +236,17 @@ class LWPR(RegressorMixin, BaseEstimator):
         x0, y0 = X2[0], Y2[0]
         if not (np.vdot(x0, x0) <= self._lim2[0] and np.vdot(y0, y0) <= self._lim2[1]):
             self._check_scale(X2, Y2)
-        done = K.partial_fit_batch(X2, Y2, 0, *k_fit)
+        done = K.partial_fit_batch(X2, Y2, 0, True, *k_fit)
         if done != 1:
-            self._continue(X2, Y2, done)
+            self._continue(X2, Y2, done, True)
         return True
 
     def _run(self, X2: np.ndarray, Y2: np.ndarray) -> None:
-        done = K.partial_fit_batch(X2, Y2, 0, *self._k_fit)
+        done = K.partial_fit_batch(X2, Y2, 0, False, *self._k_fit)
         if done != X2.shape[0]:
-            self._continue(X2, Y2, done)
+            self._continue(X2, Y2, done, False)
 
-    def _continue(self, X2: np.ndarray, Y2: np.ndarray, done: int) -> None:
+    def _continue(self, X2: np.ndarray, Y2: np.ndarray, done: int, cached: bool) -> None:
         """After a kernel call stopped early: raise for bad data, or grow and carry on."""
         while done != X2.shape[0]:
             if done == K.BAD_X:
@@ -250,7 +254,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             if done == K.BAD_Y:
                 raise InvalidInputError("y must be finite (no NaN or inf)")
             self._grow()
-            done = K.partial_fit_batch(X2, Y2, done, *self._k_fit)
+            done = K.partial_fit_batch(X2, Y2, done, cached, *self._k_fit)
 
     def discount(self, factor: float) -> LWPR:
         """Let the data seen so far count as ``factor`` of its weight against new data.
@@ -297,7 +301,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self._check_scale(X2, None)
         Yp = np.empty((X2.shape[0], self.n_outputs_))
         Cf = np.empty_like(Yp) if return_conf else self._no_conf
-        if K.predict_batch(X2, float(cutoff), bool(return_conf), Yp, Cf, *self._k_pred):
+        if K.predict_batch(X2, float(cutoff), bool(return_conf), Yp, Cf, False, *self._k_pred):
             raise InvalidInputError("X must be finite (no NaN or inf)")
         if one:
             return (Yp[0], Cf[0]) if return_conf else Yp[0]
@@ -320,7 +324,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         return_conf = bool(return_conf)
         Yp = np.empty((1, self.n_outputs_))
         Cf = np.empty_like(Yp) if return_conf else self._no_conf
-        if K.predict_batch(X2, K.W_ACTIVE, return_conf, Yp, Cf, *k_pred):
+        if K.predict_batch(X2, K.W_ACTIVE, return_conf, Yp, Cf, True, *k_pred):
             raise InvalidInputError("X must be finite (no NaN or inf)")
         return (Yp[0], Cf[0]) if return_conf else Yp[0]
 
@@ -621,6 +625,20 @@ class LWPR(RegressorMixin, BaseEstimator):
             float((MAX_SCALE * self._s_norm_in.min()) ** 2),
             float((MAX_SCALE * self._s_norm_out.min()) ** 2),
         )
+        # The single-sample paths' candidate cache (_lwpr_kernels), empty. Its ball's radius is
+        # a fraction of a new RF's reach (normalised units), so it scales with the problem:
+        # larger means fewer rebuilds but more RFs listed.
+        w_floor = min(K.W_ACTIVE, 0.1 * float(self._s_fprm[K.F_W_GEN]))
+        reach = np.sqrt(K._q_limit(w_floor, int(self._s_fprm[K.F_KERNEL])))
+        reach /= (
+            np.abs(self._s_init_M).max()
+            if self._s_fprm[K.F_DIAG_ONLY]
+            else np.sqrt(np.trace(self._s_init_D))
+        )
+        self._cidx = np.zeros(self._s_rf_c.shape[:2], dtype=np.int64)
+        self._cint = np.zeros(K.cache_ints(self.n_outputs_), dtype=np.int64)
+        self._cfl = np.zeros(1 + n)
+        self._cfl[0] = CACHE_RADIUS * reach
         self._bind()
 
     def _bind(self) -> None:
@@ -635,6 +653,9 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._s_init_alpha,
             *(getattr(self, "_s_" + name) for name in _STATE),
             self._ws,
+            self._cidx,
+            self._cint,
+            self._cfl,
         )
         self._k_pred = (
             self._s_fprm,
@@ -649,6 +670,9 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._s_rf_sc,
             self._s_rf_int,
             self._ws,
+            self._cidx,
+            self._cint,
+            self._cfl,
         )
 
     def _grow(self) -> None:
@@ -660,6 +684,8 @@ class LWPR(RegressorMixin, BaseEstimator):
             b = np.zeros(shape, dtype=a.dtype)
             b[:, : a.shape[1]] = a
             setattr(self, "_s_" + name, b)
+        self._cidx = np.zeros(self._s_rf_c.shape[:2], dtype=np.int64)
+        self._cint[0] = 0
         self._bind()
 
     def __getstate__(self) -> dict[str, Any]:
