@@ -2,6 +2,8 @@
 
 Run:  .venv/bin/python benchmarks/lwpr_bench.py [--quick] [--repeats N] [--only NAME]
 Cold numba cache (compile times):  NUMBA_CACHE_DIR=$(mktemp -d) ... --only first-call
+Side by side with the reference C library (built outside the project, docs/lwpr.md "Speed"):
+      ... --only cross --reference /work/ref-lwpr/lwpr_reference_driver
 
 Prints one block per benchmark; the numbers in docs/lwpr.md come from this script. Timings on a
 shared 2-core machine vary (up to 2x between identical runs), so each measurement is repeated and
@@ -12,7 +14,10 @@ cache is cold) is timed separately.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
+import tempfile
 import time
 
 import numpy as np
@@ -94,7 +99,7 @@ def bench_first_call() -> None:
     print(f"first partial_fit: {t_fit:.2f} s, first predict: {t_pred:.2f} s")
 
 
-def bench_cross(repeats: int) -> None:
+def bench_cross(repeats: int, reference: str | None = None) -> None:
     g = np.linspace(-1, 1, 41)
     grid = np.ascontiguousarray(np.array(np.meshgrid(g, g)).reshape(2, -1).T)
     truth = cross2d(grid)
@@ -128,6 +133,30 @@ def bench_cross(repeats: int) -> None:
     print(f"RFs per seed: {' '.join(map(str, n_rf))}")
     print(f"updates/s: {len(Xs) / t_upd:,.0f}  ({t_upd * 1e3:.1f} ms per 10 000)")
     print(f"predictions/s: {len(grid) / t_pred:,.0f}; with confidence: {len(grid) / t_conf:,.0f}")
+    if reference:
+        side_by_side(reference, train, Xs, ys, repeats, len(grid))
+
+
+def side_by_side(driver: str, train, Xs: np.ndarray, ys: np.ndarray, repeats: int, n_grid: int):
+    """The reference library's driver on the same stream, alternating with ours in 3 rounds of
+    `repeats` runs each (the median of each round), so both see the same machine load."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "stream.f64")
+        np.concatenate([[len(Xs)], np.column_stack([Xs, ys]).ravel()]).tofile(path)
+        print(f"== side by side with the reference library ({driver}), same stream, 3 rounds")
+        for rnd in range(3):
+            ours = median_time(train, repeats)
+            out = subprocess.run(
+                [driver, path, str(repeats)], capture_output=True, text=True, check=True
+            ).stdout.split("\n")
+            rows = [line.split() for line in out if line.strip()]
+            theirs = statistics.median(float(r[0]) for r in rows)
+            pred = statistics.median(float(r[2]) for r in rows)
+            print(
+                f"round {rnd + 1}: ours {len(Xs) / ours:,.0f} updates/s, reference "
+                f"{len(Xs) / theirs:,.0f} ({rows[0][1]} RFs, {n_grid / pred:,.0f} predictions/s):"
+                f" {theirs / ours:.2f}x"
+            )
 
 
 def bench_growth(n: int, window: int) -> None:
@@ -205,6 +234,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter growing stream")
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--reference", help="the reference library's driver (cross 2D side by side)")
     ap.add_argument(
         "--only", choices=["first-call", "cross", "per-call", "growth"], help="one benchmark"
     )
@@ -213,7 +243,7 @@ def main() -> None:
     if "first-call" in run:
         bench_first_call()
     if "cross" in run:
-        bench_cross(args.repeats)
+        bench_cross(args.repeats, args.reference)
     if "per-call" in run:
         bench_per_call(n_train=5000, calls=2000)
     if "growth" in run:

@@ -147,7 +147,7 @@ def _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx):
     return q
 
 
-@_jit
+@_jit_inline
 def _project(rf_mat, o, k, z, nreg, xres, s):
     """PLS projections of z: s_r = U_r · xres_r with xres_0 = z, xres_{r+1} = xres_r - s_r P_r."""
     n = z.shape[0]
@@ -306,7 +306,7 @@ def _scan_rf(j, o, n_c, tail, cidx):
     return tail + (j - n_c)
 
 
-@_jit
+@_jit_inline
 def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws):
     """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place).
 
@@ -397,7 +397,7 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
                 rf_mat[o, k, D_, j, i] = acc
 
 
-@_jit
+@_jit_inline
 def _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws):
     """The sample's projections under the updated U and P into ws[W_SN] (z = ws[W_Z], unchanged
     since the means update), and its residual yres - sum_r beta_r s_r under the updated model."""
@@ -417,7 +417,7 @@ def _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws):
     return e
 
 
-@_jit
+@_jit_inline
 def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws):
     """The metric step with the full gradient of the leave-one-out cost (VDS 2005, appendix):
     dJ1/dw = (e_cv^2 - E/W - sum_r [2 e Ps_r H_r + 2 Ps_r^2 R_r]) / W, Ps_r = s_r / SS_r, with the
@@ -473,7 +473,7 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
             rf_vec[o, k, RTR, r] = lr * rf_vec[o, k, RTR, r] + gr * sr * sr
 
 
-@_jit
+@_jit_inline
 def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """Incorporate (xn, yn) with activation w into RF k of output o: one incremental PLS step,
     the distance-metric step, the forgetting schedule and possibly a new projection."""
@@ -692,9 +692,15 @@ def _update_output(
     cached,
     cidx,
     cint,
+    ak,
 ):
     """Update every active RF of output o with (xn, yn), then create or prune one RF; with
-    `cached`, only the RFs the candidate cache lists are visited (the same ones that matter)."""
+    `cached`, only the RFs the candidate cache lists are visited (the same ones that matter).
+
+    Two passes: the scan lists the active RFs in ak, then they are updated in the same order (an
+    update changes only its own RF, so this is the interleaved order's result). The scan stays a
+    tight loop and the update is inlined: a call per RF, passing the state arrays, cost more
+    than a small RF's update."""
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
     w_gen = fprm[F_W_GEN]
@@ -704,6 +710,7 @@ def _update_output(
     k_max = -1
     w_sec = 0.0
     k_sec = -1
+    n_act = 0
     n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
     for j in range(n_visit):
         k = _scan_rf(j, o, n_c, tail, cidx)
@@ -720,7 +727,13 @@ def _update_output(
             w_sec = w
             k_sec = k
         if w > W_ACTIVE:
-            _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws)
+            ak[n_act] = k
+            n_act += 1
+    for a in range(n_act):
+        k = ak[a]
+        q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)  # as in the scan; dx
+        w = _kernel_w(q, kernel)  # complete, since q <= q_stop
+        _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws)
 
     if w_max <= w_gen:
         k = n_rf[o]
@@ -798,6 +811,7 @@ def partial_fit_batch(
     cidx,
     cint,
     cfl,
+    ak,
 ):
     """Sequential updates with samples X[start:], Y[start:]; returns the index of the first sample
     not processed: len(X), or earlier when some output has no free RF slot left (the caller grows
@@ -859,11 +873,12 @@ def partial_fit_batch(
                 cached,
                 cidx,
                 cint,
+                ak,
             )
     return N
 
 
-@_jit
+@_jit_inline
 def _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """RF k's linear prediction at xn and its predictive variance there (a separate, not inlined
     function: inlined, it slowed the scan over far RFs in the caller's loop)."""
@@ -905,6 +920,7 @@ def predict_batch(
     cidx,
     cint,
     cfl,
+    ak,
 ):
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
@@ -937,15 +953,20 @@ def predict_batch(
             # local predictions agree and their variances are ~0 (young RFs), sv / sw - yp^2
             # about 0 would be pure cancellation, and its square root 1e-9 of noise.
             shift = 0.0
+            # Two passes, as in _update_output: list the contributing RFs, then predict with them.
+            n_act = 0
             n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
             for j in range(n_visit):
                 k = _scan_rf(j, o, n_c, tail, cidx)
                 q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
                     continue
-                w = _kernel_w(q, kernel)
-                if w <= cutoff:
-                    continue
+                if _kernel_w(q, kernel) > cutoff:
+                    ak[n_act] = k
+                    n_act += 1
+            for a in range(n_act):
+                k = ak[a]
+                w = _kernel_w(_distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx), kernel)
                 yk, var_k = _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws)
                 if sw == 0.0:
                     shift = yk

@@ -63,7 +63,7 @@ _STATE = (
     "rf_int",
 )
 # Derived per-process caches, never saved or pickled.
-_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl")
+_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl", "_ak")
 _RF_ARRAYS = ("rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc", "rf_int")
 
 
@@ -639,6 +639,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self._cint = np.zeros(K.cache_ints(self.n_outputs_), dtype=np.int64)
         self._cfl = np.zeros(1 + n)
         self._cfl[0] = CACHE_RADIUS * reach
+        self._ak = np.zeros(self._s_rf_c.shape[1], dtype=np.int64)  # the kernels' RF lists
         self._bind()
 
     def _bind(self) -> None:
@@ -656,6 +657,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._cidx,
             self._cint,
             self._cfl,
+            self._ak,
         )
         self._k_pred = (
             self._s_fprm,
@@ -673,6 +675,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._cidx,
             self._cint,
             self._cfl,
+            self._ak,
         )
 
     def _grow(self) -> None:
@@ -686,6 +689,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             setattr(self, "_s_" + name, b)
         self._cidx = np.zeros(self._s_rf_c.shape[:2], dtype=np.int64)
         self._cint[0] = 0
+        self._ak = np.zeros(self._s_rf_c.shape[1], dtype=np.int64)
         self._bind()
 
     def __getstate__(self) -> dict[str, Any]:
