@@ -327,6 +327,26 @@ def test_single_sample_paths_with_candidate_cache_equal_the_full_scan(case):
         np.testing.assert_array_equal(getattr(a, "_s_" + name), getattr(b, "_s_" + name))
 
 
+def test_update_predict_one_equals_update_one_then_predict_one():
+    Xd, Xm, Y = _smooth_stream(3, 2, 1500, seed=7)
+    a, b = LWPR(init_D=50.0), LWPR(init_D=50.0)
+    for k in range(len(Xm) - 1):  # from the first sample on, through capacity growth
+        b.update_one(Xm[k], Y[k])
+        np.testing.assert_array_equal(
+            a.update_predict_one(Xm[k], Y[k], Xd[k + 1]), b.predict_one(Xd[k + 1])
+        )
+    assert a.n_receptive_fields_.min() > 16  # grew past the initial capacity
+    for name in ("rf_c", "rf_M", "rf_mat", "rf_vec", "rf_sc", "rf_int", "n_rf", "gstat"):
+        np.testing.assert_array_equal(getattr(a, "_s_" + name), getattr(b, "_s_" + name))
+    n_data = a.n_data_
+    with pytest.raises(InvalidInputError, match="finite"):  # the update is made, then the error
+        a.update_predict_one(Xm[-1], Y[-1], np.full(3, np.nan))
+    assert a.n_data_ == n_data + 1
+    with pytest.raises(InvalidInputError, match="finite"):  # a bad sample changes nothing
+        a.update_predict_one(np.full(3, np.nan), Y[-1], Xd[-1])
+    assert a.n_data_ == n_data + 1
+
+
 def test_deterministic():
     X, Y = _stream(3, 1, 300, seed=4)
     p1 = LWPR(diag_only=False).fit(X, Y).predict(X)

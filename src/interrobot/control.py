@@ -30,6 +30,12 @@ class FeedForward:
     def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray) -> None:
         """Observe one measured sample (a learner trains on it)."""
 
+    def update_predict(self, q, qd, qdd, tau, q_next, qd_next, qdd_next) -> np.ndarray:
+        """``update(q, qd, qdd, tau)`` then ``predict(q_next, qd_next, qdd_next)``: the end of
+        one control period and the feed-forward of the next (a learner may fuse the two)."""
+        self.update(q, qd, qdd, tau)
+        return self.predict(q_next, qd_next, qdd_next)
+
 
 class OracleFeedForward(FeedForward):
     """The true inverse dynamics of the model (``mj_inverse``): the best a learner could do."""
@@ -184,8 +190,10 @@ def run_trial(
     robot.reset(traj.q[0], traj.qd[0])
     q[0], qd[0], x_ee[0] = robot.q, robot.qd, robot.ee_position()
     n_done, message, nonfinite = N, "", 0
+    # The learner sees predict(0), update(0), predict(1), ...: the feed-forward of period k + 1
+    # is asked right after the update with period k's sample, in one call where it can fuse them.
+    u = ff.predict(traj.q[0], traj.qd[0], qdd_query[0]) if N else None
     for k in range(N):
-        u = ff.predict(traj.q[k], traj.qd[k], qdd_query[k])
         if not np.all(np.isfinite(u)):
             nonfinite += 1
             u = np.zeros(n)
@@ -197,8 +205,15 @@ def run_trial(
             break
         qdd[k], tau[k] = s.qdd, s.tau
         q[k + 1], qd[k + 1], x_ee[k + 1] = robot.data.qpos, robot.data.qvel, robot.ee_position()
-        if learn:
-            ff.update(s.q, s.qd, s.qdd, s.tau)
+        if k + 1 == N:
+            if learn:
+                ff.update(s.q, s.qd, s.qdd, s.tau)
+        elif learn:
+            u = ff.update_predict(
+                s.q, s.qd, s.qdd, s.tau, traj.q[k + 1], traj.qd[k + 1], qdd_query[k + 1]
+            )
+        else:
+            u = ff.predict(traj.q[k + 1], traj.qd[k + 1], qdd_query[k + 1])
     log = TrialLog(
         t=traj.t.copy(),
         q_d=traj.q.copy(),

@@ -36,9 +36,11 @@ class LearnerFeedForward(FeedForward):
     def __init__(self, learner) -> None:
         self.learner = learner
         self.fitted = _is_fitted(learner)
-        # Learners with single-sample fast paths (LWPR) skip the batch conversions.
+        # Learners with single-sample fast paths (LWPR) skip the batch conversions, and one
+        # with a fused update-and-predict call (LWPR) makes a control period one kernel call.
         self._predict_one = getattr(learner, "predict_one", None)
         self._update_one = getattr(learner, "update_one", None)
+        self._update_predict_one = getattr(learner, "update_predict_one", None)
 
     def predict(self, q, qd, qdd):
         if not self.fitted:
@@ -55,6 +57,15 @@ class LearnerFeedForward(FeedForward):
         else:
             self.learner.partial_fit(x[None, :], tau[None, :])
         self.fitted = True
+
+    def update_predict(self, q, qd, qdd, tau, q_next, qd_next, qdd_next):
+        if self._update_predict_one is None:
+            return super().update_predict(q, qd, qdd, tau, q_next, qd_next, qdd_next)
+        u = self._update_predict_one(
+            np.concatenate([q, qd, qdd]), tau, np.concatenate([q_next, qd_next, qdd_next])
+        )
+        self.fitted = True
+        return u
 
 
 def _is_fitted(learner) -> bool:

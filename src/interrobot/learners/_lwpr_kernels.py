@@ -984,3 +984,52 @@ def predict_batch(
                 if want_conf:
                     Conf[i, o] = 1e20
     return 0
+
+
+BAD_XP = -3  # update_predict: the prediction point is not finite
+
+
+@_jit
+def update_predict(
+    X,
+    Y,
+    Xp,
+    Yp,
+    fprm,
+    norm_in,
+    norm_out,
+    init_M,
+    init_D,
+    init_alpha,
+    gstat,
+    n_rf,
+    n_pruned,
+    rf_c,
+    rf_M,
+    rf_md,
+    rf_mat,
+    rf_vec,
+    rf_sc,
+    rf_int,
+    ws,
+    cidx,
+    cint,
+    cfl,
+    ak,
+):
+    """One control period of the online loop in one call: the update with the measured sample
+    (X, Y: one row each), then the prediction at the next desired input Xp into Yp, both through
+    the candidate cache. Returns partial_fit_batch's status; the prediction is made only if it is
+    1 (else the caller finishes the update and predicts), and BAD_XP if Xp is not finite."""
+    done = partial_fit_batch(
+        X, Y, 0, True, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat, n_rf,
+        n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+    )  # fmt: skip
+    if done != 1:
+        return done
+    if predict_batch(
+        Xp, W_ACTIVE, False, Yp, Yp, True, fprm, norm_in, norm_out, n_rf, rf_c, rf_M, rf_md,
+        rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+    ):  # fmt: skip
+        return BAD_XP
+    return done

@@ -220,6 +220,42 @@ class LWPR(RegressorMixin, BaseEstimator):
         if not self._update_fast(x, y):
             self.partial_fit(x, y)  # first call, or the slow path raises the detailed error
 
+    def update_predict_one(self, x: np.ndarray, y: Any, x_next: np.ndarray) -> np.ndarray:
+        """``update_one(x, y)`` then ``predict_one(x_next)``, in one kernel call: a control
+        period of the online loop (update with the measured sample, predict the next feed-forward).
+        Same checks and results as the two calls."""
+        k_fit = getattr(self, "_k_fit", None)
+        if (
+            k_fit is not None
+            and not (np.iscomplexobj(x) or np.iscomplexobj(y) or np.iscomplexobj(x_next))
+            and np.ndim(y) <= 1
+        ):
+            X2 = np.ascontiguousarray(x, dtype=np.float64).reshape(1, -1)
+            Y2 = np.ascontiguousarray(y, dtype=np.float64).reshape(1, -1)
+            Xp = np.ascontiguousarray(x_next, dtype=np.float64).reshape(1, -1)
+            n = self.n_features_in_
+            xp = Xp[0]
+            # An x_next out of range goes the general way, so the update happens before the error.
+            if (
+                X2.shape[1] == n
+                and Xp.shape[1] == n
+                and Y2.shape[1] == self.n_outputs_
+                and np.vdot(xp, xp) <= self._lim2[0]
+            ):
+                x0, y0 = X2[0], Y2[0]
+                if not (np.vdot(x0, x0) <= self._lim2[0] and np.vdot(y0, y0) <= self._lim2[1]):
+                    self._check_scale(X2, Y2)
+                Yp = np.empty((1, self.n_outputs_))
+                done = K.update_predict(X2, Y2, Xp, Yp, *k_fit)
+                if done == 1:
+                    return Yp[0]
+                if done == K.BAD_XP:  # the update is done; predict_one names the problem
+                    return self.predict_one(x_next)
+                self._continue(X2, Y2, done, True)
+                return self.predict_one(x_next)
+        self.update_one(x, y)  # first call or unusual input: the general paths
+        return self.predict_one(x_next)
+
     def _update_fast(self, x: Any, y: Any) -> bool:
         """One sample into a fitted model with few conversions; False if it does not apply
         (not fitted yet, or shapes that the full checks must report)."""
