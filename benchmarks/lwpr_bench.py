@@ -218,6 +218,10 @@ def bench_per_call(n_train: int, calls: int) -> None:
 
     res["predict_one + update_one"] = per_call(loop)
     model.__setstate__(dict(snapshot))
+    # The same period fused: the update with sample i, then the prediction at sample i + 1.
+    nxt = np.vstack([Xc[1:], Xc[-1:]])
+    res["update_predict_one"] = per_call(lambda i: model.update_predict_one(Xc[i], Yc[i], nxt[i]))
+    model.__setstate__(dict(snapshot))
     batch = np.ascontiguousarray(Xc)
     t0 = time.perf_counter()
     model.partial_fit(batch, Yc)
