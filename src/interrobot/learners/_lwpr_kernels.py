@@ -307,16 +307,22 @@ def _scan_rf(j, o, n_c, tail, cidx):
 
 
 @_jit_inline
-def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws):
-    """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place).
+def _update_metric(
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
+):
+    """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place, and the
+    diagonal copy rf_md).
 
     J = J1 + (w / W) * penalty * sum(D_ij^2). With q = |M dx|^2: dq/dM_am = 2 (M dx)_a dx_m and
     d2q/dM_am^2 = 2 dx_m^2, so dw/dM = dwdq * dq/dM; the penalty gradient is 4 penalty (M D)_am.
     Only the upper triangle (the diagonal with diag_only) is a free parameter. An element whose
     step would exceed 0.1 * max|M| is not changed and its learning rate is halved.
     """
+    if fprm[F_DIAG_ONLY] > 0.5:
+        _update_metric_diag(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md,
+                            rf_mat)  # fmt: skip
+        return
     n = dx.shape[0]
-    diag_only = fprm[F_DIAG_ONLY] > 0.5
     meta = fprm[F_META] > 0.5
     penalty = fprm[F_PENALTY]
     meta_rate = fprm[F_META_RATE]
@@ -325,33 +331,26 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
     max_m = 0.0
     for a in range(n):
         acc = 0.0
-        j0 = a
-        j1 = a + 1 if diag_only else n
-        for j in range(j0, j1):
+        for j in range(a, n):
             v = rf_M[o, k, a, j]
             acc += v * dx[j]
             if abs(v) > max_m:
                 max_m = abs(v)
         ws[W_MDX, a] = acc
     # (M D)_am for the free elements, computed before M changes.
-    if diag_only:
-        for a in range(n):
-            ws[md0 + a, a] = rf_M[o, k, a, a] * rf_mat[o, k, D_, a, a]
-    else:
-        for a in range(n):
-            for m in range(a, n):
-                acc = 0.0
-                for j in range(a, n):
-                    acc += rf_M[o, k, a, j] * rf_mat[o, k, D_, j, m]
-                ws[md0 + a, m] = acc
+    for a in range(n):
+        for m in range(a, n):
+            acc = 0.0
+            for j in range(a, n):
+                acc += rf_M[o, k, a, j] * rf_mat[o, k, D_, j, m]
+            ws[md0 + a, m] = acc
     max_step = 0.1 * max_m
     for a in range(n):
-        m_hi = a + 1 if diag_only else n
         row2 = 0.0
         if meta:
-            for j in range(a, m_hi):
+            for j in range(a, n):
                 row2 += rf_M[o, k, a, j] * rf_M[o, k, a, j]
-        for m in range(a, m_hi):
+        for m in range(a, n):
             dq = 2.0 * ws[W_MDX, a] * dx[m]
             dwdM = dwdq * dq
             grad = dJ1dw * dwdM + pw * 4.0 * penalty * ws[md0 + a, m]
@@ -383,18 +382,74 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
                 f = 1.0 - alpha * tm * curv
                 f = min(max(f, 0.0), 1.0)
                 rf_mat[o, k, HMETA, a, m] = rf_mat[o, k, HMETA, a, m] * f + step
-    if diag_only:
-        for a in range(n):
-            v = rf_M[o, k, a, a]
-            rf_mat[o, k, D_, a, a] = v * v
-    else:
-        for i in range(n):
-            for j in range(i, n):
-                acc = 0.0
-                for a in range(i + 1):
-                    acc += rf_M[o, k, a, i] * rf_M[o, k, a, j]
-                rf_mat[o, k, D_, i, j] = acc
-                rf_mat[o, k, D_, j, i] = acc
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            for a in range(i + 1):
+                acc += rf_M[o, k, a, i] * rf_M[o, k, a, j]
+            rf_mat[o, k, D_, i, j] = acc
+            rf_mat[o, k, D_, j, i] = acc
+    for i in range(n):
+        rf_md[o, k, i] = rf_M[o, k, i, i]
+
+
+@_jit_inline
+def _update_metric_diag(
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat
+):
+    """_update_metric for a diagonal M, the same arithmetic in the same order. M is read from its
+    contiguous copy rf_md (equal to M's diagonal), and M's and D's diagonals, one cache line
+    apart per element in the state arrays, are written only where a value changes: late in
+    learning the step scale tm makes most steps smaller than M's rounding, and these scattered
+    writes (and their cache misses) were the bulk of the step's cost."""
+    n = dx.shape[0]
+    meta = fprm[F_META] > 0.5
+    penalty = fprm[F_PENALTY]
+    meta_rate = fprm[F_META_RATE]
+    pw = w / W
+    max_m = 0.0
+    for a in range(n):
+        v = abs(rf_md[o, k, a])
+        if v > max_m:
+            max_m = v
+    max_step = 0.1 * max_m
+    for a in range(n):
+        mold = rf_md[o, k, a]
+        d_aa = rf_mat[o, k, D_, a, a]
+        md_aa = mold * d_aa  # (M D)_aa, before M changes
+        dq = 2.0 * (0.0 + mold * dx[a]) * dx[a]
+        dwdM = dwdq * dq
+        grad = dJ1dw * dwdM + pw * 4.0 * penalty * md_aa
+        if meta:
+            la = rf_mat[o, k, LOGA, a, a] - meta_rate * grad * rf_mat[o, k, HMETA, a, a]
+            la = min(max(la, LOGA_MIN), LOGA_MAX)
+            rf_mat[o, k, LOGA, a, a] = la
+            rf_mat[o, k, ALPHA, a, a] = math.exp(la)
+        alpha = rf_mat[o, k, ALPHA, a, a]
+        step = -alpha * tm * grad
+        mnew = mold
+        if abs(step) > max_step:
+            alpha *= 0.5
+            rf_mat[o, k, ALPHA, a, a] = alpha
+            if meta:
+                la = min(max(math.log(alpha), LOGA_MIN), LOGA_MAX)
+                rf_mat[o, k, LOGA, a, a] = la
+            step = 0.0
+        else:
+            mnew = mold + step
+            if mnew != mold:
+                rf_M[o, k, a, a] = mnew
+                rf_md[o, k, a] = mnew
+        if meta:
+            ddw = ddwdqdq * dq * dq + dwdq * 2.0 * dx[a] * dx[a]
+            dd_pen = 4.0 * penalty * (d_aa + (0.0 + mold * mold) + mnew * mnew)
+            curv = dJ1dw * ddw + d2J1dw2 * dwdM * dwdM + pw * dd_pen
+            f = 1.0 - alpha * tm * curv
+            f = min(max(f, 0.0), 1.0)
+            rf_mat[o, k, HMETA, a, a] = rf_mat[o, k, HMETA, a, a] * f + step
+        d_new = mnew * mnew
+        if d_new != d_aa:
+            rf_mat[o, k, D_, a, a] = d_new
 
 
 @_jit_inline
@@ -424,7 +479,6 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
     sample's projections s and residual e under the updated model; then the traces H and R take
     the sample. Only projections with n_r (1 - lambda_0) > 0.1 enter; none while the first one has
     not (the RF's first ~100 updates at lambda = 0.999), as in the reference library."""
-    n = dx.shape[0]
     nreg = rf_int[o, k, NREG]
     last = nreg - 1
     lam0 = rf_vec[o, k, LAM, 0]
@@ -459,9 +513,7 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
     else:
         dwdq = -0.5 * (1.0 - 0.25 * q)
         ddwdqdq = 0.125
-    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws)
-    for i in range(n):
-        rf_md[o, k, i] = rf_M[o, k, i, i]
+    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws)
     # The traces take this sample after its own gradient (they hold the earlier samples).
     gh = w / (1.0 - h) * e_cv * tm
     gr = w * w * e_cv * e_cv / (1.0 - h) * tm
@@ -595,10 +647,8 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
                 dwdq = -0.5 * (1.0 - 0.25 * q)
                 ddwdqdq = 0.125
             _update_metric(
-                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws
+                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
             )
-            for i in range(n):
-                rf_md[o, k, i] = rf_M[o, k, i, i]
 
     # 5. Forgetting schedule: lambda moves from init_lambda towards final_lambda.
     tau = fprm[F_TAU_LAMBDA]
