@@ -147,7 +147,7 @@ def _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx):
     return q
 
 
-@_jit
+@_jit_inline
 def _project(rf_mat, o, k, z, nreg, xres, s):
     """PLS projections of z: s_r = U_r · xres_r with xres_0 = z, xres_{r+1} = xres_r - s_r P_r."""
     n = z.shape[0]
@@ -213,17 +213,116 @@ def workspace_rows(n: int) -> int:
     return W_XRES + 2 * n
 
 
+# Candidate cache of the single-sample paths (the online loop): at a point x0 it lists, per
+# output, every RF that can be active anywhere within `radius` of x0; while the queries stay in
+# that ball only those RFs (and any created since) are scanned, instead of all of them. It never
+# changes a result: by the triangle inequality |M(x - c)| >= |M(x0 - c)| - L |x - x0|, with L
+# >= |M| (the largest |M_ii| for a diagonal M, the Frobenius norm sqrt(trace D) else), so an RF
+# left out has q > q_stop everywhere in the ball, as the full scan would have found; the listed
+# RFs are visited in index order, as in the full scan. Only listed RFs change their metric there
+# (an RF updated is active, so listed), so the bounds of the others stay valid; a pruning (slots
+# move) or any batch call clears the cache. Derived, per process: never saved.
+# cint = [valid, then per output the RF count at the build (RFs from there on are scanned
+# anyway), then per output the number of listed RFs]; cidx[o, :count] the listed RFs, ascending;
+# cfl = [radius, x0 (n)]. CACHE_SLACK covers round-off in the bounds (relative, generous).
+CACHE_SLACK = 1e-9
+
+
+def cache_ints(n_out: int) -> int:
+    return 1 + 2 * n_out
+
+
+@_jit_inline
+def _q_stop_update(fprm):
+    """q beyond which an RF matters neither for the update nor for creation (inheriting a
+    neighbour's metric needs w > 0.1 * w_gen)."""
+    return _q_limit(min(W_ACTIVE, 0.1 * fprm[F_W_GEN]), int(fprm[F_KERNEL]))
+
+
+@_jit_inline
+def _metric_bound(o, k, rf_md, rf_mat, diag_only):
+    """An upper bound of the operator norm of RF k's M (times 1 + CACHE_SLACK)."""
+    n = rf_md.shape[2]
+    b = 0.0
+    if diag_only:
+        for i in range(n):
+            v = abs(rf_md[o, k, i])
+            if v > b:
+                b = v
+    else:
+        for i in range(n):
+            b += rf_mat[o, k, D_, i, i]
+        b = math.sqrt(b)
+    return b * (1.0 + CACHE_SLACK)
+
+
 @_jit
-def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws):
-    """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place).
+def _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx):
+    """Make the candidate cache valid at xn: keep it if xn is inside its ball, else rebuild it
+    around xn (one scan over all RFs, stopping early as the plain scan does)."""
+    n = xn.shape[0]
+    n_out = n_rf.shape[0]
+    radius = cfl[0]
+    if cint[0] == 1:
+        d2 = 0.0
+        for j in range(n):
+            d = xn[j] - cfl[1 + j]
+            d2 += d * d
+        if math.sqrt(d2) * (1.0 + CACHE_SLACK) <= radius:
+            return
+    diag_only = fprm[F_DIAG_ONLY] > 0.5
+    r_stop = math.sqrt(_q_stop_update(fprm)) * (1.0 + CACHE_SLACK)
+    for j in range(n):
+        cfl[1 + j] = xn[j]
+    for o in range(n_out):
+        m = 0
+        for k in range(n_rf[o]):
+            lim = r_stop + radius * _metric_bound(o, k, rf_md, rf_mat, diag_only)
+            lim2 = lim * lim * (1.0 + CACHE_SLACK)
+            if _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, lim2, dx) <= lim2:
+                cidx[o, m] = k
+                m += 1
+        cint[1 + o] = n_rf[o]
+        cint[1 + n_out + o] = m
+    cint[0] = 1
+
+
+@_jit_inline
+def _scan_count(o, cached, n_rf, cint):
+    """RFs of output o to visit: (number listed in the cache, first RF after them, total)."""
+    if not cached:
+        return 0, 0, n_rf[o]
+    n_out = n_rf.shape[0]
+    n_c = cint[1 + n_out + o]
+    tail = cint[1 + o]
+    return n_c, tail, n_c + n_rf[o] - tail
+
+
+@_jit_inline
+def _scan_rf(j, o, n_c, tail, cidx):
+    """The j-th RF to visit: the cache's list, then every RF created since the build."""
+    if j < n_c:
+        return cidx[o, j]
+    return tail + (j - n_c)
+
+
+@_jit_inline
+def _update_metric(
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
+):
+    """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place, and the
+    diagonal copy rf_md).
 
     J = J1 + (w / W) * penalty * sum(D_ij^2). With q = |M dx|^2: dq/dM_am = 2 (M dx)_a dx_m and
     d2q/dM_am^2 = 2 dx_m^2, so dw/dM = dwdq * dq/dM; the penalty gradient is 4 penalty (M D)_am.
     Only the upper triangle (the diagonal with diag_only) is a free parameter. An element whose
     step would exceed 0.1 * max|M| is not changed and its learning rate is halved.
     """
+    if fprm[F_DIAG_ONLY] > 0.5:
+        _update_metric_diag(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md,
+                            rf_mat)  # fmt: skip
+        return
     n = dx.shape[0]
-    diag_only = fprm[F_DIAG_ONLY] > 0.5
     meta = fprm[F_META] > 0.5
     penalty = fprm[F_PENALTY]
     meta_rate = fprm[F_META_RATE]
@@ -232,33 +331,26 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
     max_m = 0.0
     for a in range(n):
         acc = 0.0
-        j0 = a
-        j1 = a + 1 if diag_only else n
-        for j in range(j0, j1):
+        for j in range(a, n):
             v = rf_M[o, k, a, j]
             acc += v * dx[j]
             if abs(v) > max_m:
                 max_m = abs(v)
         ws[W_MDX, a] = acc
     # (M D)_am for the free elements, computed before M changes.
-    if diag_only:
-        for a in range(n):
-            ws[md0 + a, a] = rf_M[o, k, a, a] * rf_mat[o, k, D_, a, a]
-    else:
-        for a in range(n):
-            for m in range(a, n):
-                acc = 0.0
-                for j in range(a, n):
-                    acc += rf_M[o, k, a, j] * rf_mat[o, k, D_, j, m]
-                ws[md0 + a, m] = acc
+    for a in range(n):
+        for m in range(a, n):
+            acc = 0.0
+            for j in range(a, n):
+                acc += rf_M[o, k, a, j] * rf_mat[o, k, D_, j, m]
+            ws[md0 + a, m] = acc
     max_step = 0.1 * max_m
     for a in range(n):
-        m_hi = a + 1 if diag_only else n
         row2 = 0.0
         if meta:
-            for j in range(a, m_hi):
+            for j in range(a, n):
                 row2 += rf_M[o, k, a, j] * rf_M[o, k, a, j]
-        for m in range(a, m_hi):
+        for m in range(a, n):
             dq = 2.0 * ws[W_MDX, a] * dx[m]
             dwdM = dwdq * dq
             grad = dJ1dw * dwdM + pw * 4.0 * penalty * ws[md0 + a, m]
@@ -290,21 +382,77 @@ def _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M
                 f = 1.0 - alpha * tm * curv
                 f = min(max(f, 0.0), 1.0)
                 rf_mat[o, k, HMETA, a, m] = rf_mat[o, k, HMETA, a, m] * f + step
-    if diag_only:
-        for a in range(n):
-            v = rf_M[o, k, a, a]
-            rf_mat[o, k, D_, a, a] = v * v
-    else:
-        for i in range(n):
-            for j in range(i, n):
-                acc = 0.0
-                for a in range(i + 1):
-                    acc += rf_M[o, k, a, i] * rf_M[o, k, a, j]
-                rf_mat[o, k, D_, i, j] = acc
-                rf_mat[o, k, D_, j, i] = acc
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            for a in range(i + 1):
+                acc += rf_M[o, k, a, i] * rf_M[o, k, a, j]
+            rf_mat[o, k, D_, i, j] = acc
+            rf_mat[o, k, D_, j, i] = acc
+    for i in range(n):
+        rf_md[o, k, i] = rf_M[o, k, i, i]
 
 
-@_jit
+@_jit_inline
+def _update_metric_diag(
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat
+):
+    """_update_metric for a diagonal M, the same arithmetic in the same order. M is read from its
+    contiguous copy rf_md (equal to M's diagonal), and M's and D's diagonals, one cache line
+    apart per element in the state arrays, are written only where a value changes: late in
+    learning the step scale tm makes most steps smaller than M's rounding, and these scattered
+    writes (and their cache misses) were the bulk of the step's cost."""
+    n = dx.shape[0]
+    meta = fprm[F_META] > 0.5
+    penalty = fprm[F_PENALTY]
+    meta_rate = fprm[F_META_RATE]
+    pw = w / W
+    max_m = 0.0
+    for a in range(n):
+        v = abs(rf_md[o, k, a])
+        if v > max_m:
+            max_m = v
+    max_step = 0.1 * max_m
+    for a in range(n):
+        mold = rf_md[o, k, a]
+        d_aa = rf_mat[o, k, D_, a, a]
+        md_aa = mold * d_aa  # (M D)_aa, before M changes
+        dq = 2.0 * (0.0 + mold * dx[a]) * dx[a]
+        dwdM = dwdq * dq
+        grad = dJ1dw * dwdM + pw * 4.0 * penalty * md_aa
+        if meta:
+            la = rf_mat[o, k, LOGA, a, a] - meta_rate * grad * rf_mat[o, k, HMETA, a, a]
+            la = min(max(la, LOGA_MIN), LOGA_MAX)
+            rf_mat[o, k, LOGA, a, a] = la
+            rf_mat[o, k, ALPHA, a, a] = math.exp(la)
+        alpha = rf_mat[o, k, ALPHA, a, a]
+        step = -alpha * tm * grad
+        mnew = mold
+        if abs(step) > max_step:
+            alpha *= 0.5
+            rf_mat[o, k, ALPHA, a, a] = alpha
+            if meta:
+                la = min(max(math.log(alpha), LOGA_MIN), LOGA_MAX)
+                rf_mat[o, k, LOGA, a, a] = la
+            step = 0.0
+        else:
+            mnew = mold + step
+            if mnew != mold:
+                rf_M[o, k, a, a] = mnew
+                rf_md[o, k, a] = mnew
+        if meta:
+            ddw = ddwdqdq * dq * dq + dwdq * 2.0 * dx[a] * dx[a]
+            dd_pen = 4.0 * penalty * (d_aa + (0.0 + mold * mold) + mnew * mnew)
+            curv = dJ1dw * ddw + d2J1dw2 * dwdM * dwdM + pw * dd_pen
+            f = 1.0 - alpha * tm * curv
+            f = min(max(f, 0.0), 1.0)
+            rf_mat[o, k, HMETA, a, a] = rf_mat[o, k, HMETA, a, a] * f + step
+        d_new = mnew * mnew
+        if d_new != d_aa:
+            rf_mat[o, k, D_, a, a] = d_new
+
+
+@_jit_inline
 def _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws):
     """The sample's projections under the updated U and P into ws[W_SN] (z = ws[W_Z], unchanged
     since the means update), and its residual yres - sum_r beta_r s_r under the updated model."""
@@ -324,14 +472,13 @@ def _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws):
     return e
 
 
-@_jit
+@_jit_inline
 def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws):
     """The metric step with the full gradient of the leave-one-out cost (VDS 2005, appendix):
     dJ1/dw = (e_cv^2 - E/W - sum_r [2 e Ps_r H_r + 2 Ps_r^2 R_r]) / W, Ps_r = s_r / SS_r, with the
     sample's projections s and residual e under the updated model; then the traces H and R take
     the sample. Only projections with n_r (1 - lambda_0) > 0.1 enter; none while the first one has
     not (the RF's first ~100 updates at lambda = 0.999), as in the reference library."""
-    n = dx.shape[0]
     nreg = rf_int[o, k, NREG]
     last = nreg - 1
     lam0 = rf_vec[o, k, LAM, 0]
@@ -366,9 +513,7 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
     else:
         dwdq = -0.5 * (1.0 - 0.25 * q)
         ddwdqdq = 0.125
-    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws)
-    for i in range(n):
-        rf_md[o, k, i] = rf_M[o, k, i, i]
+    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws)
     # The traces take this sample after its own gradient (they hold the earlier samples).
     gh = w / (1.0 - h) * e_cv * tm
     gr = w * w * e_cv * e_cv / (1.0 - h) * tm
@@ -380,7 +525,7 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
             rf_vec[o, k, RTR, r] = lr * rf_vec[o, k, RTR, r] + gr * sr * sr
 
 
-@_jit
+@_jit_inline
 def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """Incorporate (xn, yn) with activation w into RF k of output o: one incremental PLS step,
     the distance-metric step, the forgetting schedule and possibly a new projection."""
@@ -502,10 +647,8 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
                 dwdq = -0.5 * (1.0 - 0.25 * q)
                 ddwdqdq = 0.125
             _update_metric(
-                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_mat, ws
+                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
             )
-            for i in range(n):
-                rf_md[o, k, i] = rf_M[o, k, i, i]
 
     # 5. Forgetting schedule: lambda moves from init_lambda towards final_lambda.
     tau = fprm[F_TAU_LAMBDA]
@@ -596,20 +739,31 @@ def _update_output(
     rf_int,
     ws,
     dx,
+    cached,
+    cidx,
+    cint,
+    ak,
 ):
-    """Update every active RF of output o with (xn, yn), then create or prune one RF."""
+    """Update every active RF of output o with (xn, yn), then create or prune one RF; with
+    `cached`, only the RFs the candidate cache lists are visited (the same ones that matter).
+
+    Two passes: the scan lists the active RFs in ak, then they are updated in the same order (an
+    update changes only its own RF, so this is the interleaved order's result). The scan stays a
+    tight loop and the update is inlined: a call per RF, passing the state arrays, cost more
+    than a small RF's update."""
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
     w_gen = fprm[F_W_GEN]
     w_prune = fprm[F_W_PRUNE]
-    # RFs below these activations matter neither for the update nor for creation (inheriting a
-    # neighbour's metric needs w > 0.1 * w_gen).
-    q_stop = _q_limit(min(W_ACTIVE, 0.1 * w_gen), kernel)
+    q_stop = _q_stop_update(fprm)
     w_max = 0.0
     k_max = -1
     w_sec = 0.0
     k_sec = -1
-    for k in range(n_rf[o]):
+    n_act = 0
+    n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+    for j in range(n_visit):
+        k = _scan_rf(j, o, n_c, tail, cidx)
         q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
         if q > q_stop:
             continue
@@ -623,7 +777,13 @@ def _update_output(
             w_sec = w
             k_sec = k
         if w > W_ACTIVE:
-            _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws)
+            ak[n_act] = k
+            n_act += 1
+    for a in range(n_act):
+        k = ak[a]
+        q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)  # as in the scan; dx
+        w = _kernel_w(q, kernel)  # complete, since q <= q_stop
+        _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws)
 
     if w_max <= w_gen:
         k = n_rf[o]
@@ -672,6 +832,7 @@ def _update_output(
             _copy_rf(o, last, victim, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int)
         n_rf[o] = last
         n_pruned[o] += 1
+        cint[0] = 0  # RF slots moved: the cache's lists are stale
 
 
 @_jit
@@ -679,6 +840,7 @@ def partial_fit_batch(
     X,
     Y,
     start,
+    cached,
     fprm,
     norm_in,
     norm_out,
@@ -696,11 +858,17 @@ def partial_fit_batch(
     rf_sc,
     rf_int,
     ws,
+    cidx,
+    cint,
+    cfl,
+    ak,
 ):
     """Sequential updates with samples X[start:], Y[start:]; returns the index of the first sample
     not processed: len(X), or earlier when some output has no free RF slot left (the caller grows
     the arrays and calls again); BAD_X / BAD_Y (and no change) if X / Y has a non-finite value.
-    gstat = [n_data, mean_x (n), var_x (n)] of the raw inputs."""
+    gstat = [n_data, mean_x (n), var_x (n)] of the raw inputs. `cached`: scan through the
+    candidate cache (cidx, cint, cfl; for samples that follow each other closely, as in the
+    online loop); otherwise every RF is scanned and the cache is cleared."""
     N, n = X.shape
     n_out = Y.shape[1]
     cap = rf_c.shape[1]
@@ -712,6 +880,8 @@ def partial_fit_batch(
         for o in range(n_out):
             if not math.isfinite(Y[i, o]):
                 return BAD_Y
+    if not cached:
+        cint[0] = 0
     dx = ws[W_DX]
     xn = ws[W_XN]
     for i in range(start, N):
@@ -728,6 +898,8 @@ def partial_fit_batch(
             gstat[1 + j] = m_new
             gstat[1 + n + j] += ((xj - m_old) * (xj - m_new) - gstat[1 + n + j]) / cnt
             xn[j] = xj / norm_in[j]
+        if cached:
+            _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx)
         for o in range(n_out):
             _update_output(
                 o,
@@ -748,11 +920,15 @@ def partial_fit_batch(
                 rf_int,
                 ws,
                 dx,
+                cached,
+                cidx,
+                cint,
+                ak,
             )
     return N
 
 
-@_jit
+@_jit_inline
 def _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """RF k's linear prediction at xn and its predictive variance there (a separate, not inlined
     function: inlined, it slowed the scan over far RFs in the caller's loop)."""
@@ -778,6 +954,7 @@ def predict_batch(
     want_conf,
     Yp,
     Conf,
+    cached,
     fprm,
     norm_in,
     norm_out,
@@ -790,11 +967,16 @@ def predict_batch(
     rf_sc,
     rf_int,
     ws,
+    cidx,
+    cint,
+    cfl,
+    ak,
 ):
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
     of the local predictions with local variances mse_cv_k * (1 + w_k * sum_r s_r^2 / SS_r).
-    Returns 0, or BAD_X (and writes nothing) if X has a non-finite value."""
+    Returns 0, or BAD_X (and writes nothing) if X has a non-finite value. `cached`: scan through
+    the candidate cache where the cutoff allows (not below the update's activation floor)."""
     N, n = X.shape
     n_out = n_rf.shape[0]
     diag_only = fprm[F_DIAG_ONLY] > 0.5
@@ -806,9 +988,13 @@ def predict_batch(
         for j in range(n):
             if not math.isfinite(X[i, j]):
                 return BAD_X
+    # The cache lists the RFs that can exceed the update's floor min(W_ACTIVE, 0.1 w_gen).
+    cached = cached and cutoff >= min(W_ACTIVE, 0.1 * fprm[F_W_GEN])
     for i in range(N):
         for j in range(n):
             xn[j] = X[i, j] / norm_in[j]
+        if cached:
+            _cache_prepare(xn, fprm, n_rf, rf_c, rf_M, rf_md, rf_mat, cidx, cint, cfl, dx)
         for o in range(n_out):
             sw = 0.0
             sy = 0.0
@@ -817,13 +1003,20 @@ def predict_batch(
             # local predictions agree and their variances are ~0 (young RFs), sv / sw - yp^2
             # about 0 would be pure cancellation, and its square root 1e-9 of noise.
             shift = 0.0
-            for k in range(n_rf[o]):
+            # Two passes, as in _update_output: list the contributing RFs, then predict with them.
+            n_act = 0
+            n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+            for j in range(n_visit):
+                k = _scan_rf(j, o, n_c, tail, cidx)
                 q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
                     continue
-                w = _kernel_w(q, kernel)
-                if w <= cutoff:
-                    continue
+                if _kernel_w(q, kernel) > cutoff:
+                    ak[n_act] = k
+                    n_act += 1
+            for a in range(n_act):
+                k = ak[a]
+                w = _kernel_w(_distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx), kernel)
                 yk, var_k = _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws)
                 if sw == 0.0:
                     shift = yk
@@ -841,3 +1034,52 @@ def predict_batch(
                 if want_conf:
                     Conf[i, o] = 1e20
     return 0
+
+
+BAD_XP = -3  # update_predict: the prediction point is not finite
+
+
+@_jit
+def update_predict(
+    X,
+    Y,
+    Xp,
+    Yp,
+    fprm,
+    norm_in,
+    norm_out,
+    init_M,
+    init_D,
+    init_alpha,
+    gstat,
+    n_rf,
+    n_pruned,
+    rf_c,
+    rf_M,
+    rf_md,
+    rf_mat,
+    rf_vec,
+    rf_sc,
+    rf_int,
+    ws,
+    cidx,
+    cint,
+    cfl,
+    ak,
+):
+    """One control period of the online loop in one call: the update with the measured sample
+    (X, Y: one row each), then the prediction at the next desired input Xp into Yp, both through
+    the candidate cache. Returns partial_fit_batch's status; the prediction is made only if it is
+    1 (else the caller finishes the update and predicts), and BAD_XP if Xp is not finite."""
+    done = partial_fit_batch(
+        X, Y, 0, True, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat, n_rf,
+        n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+    )  # fmt: skip
+    if done != 1:
+        return done
+    if predict_batch(
+        Xp, W_ACTIVE, False, Yp, Yp, True, fprm, norm_in, norm_out, n_rf, rf_c, rf_M, rf_md,
+        rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+    ):  # fmt: skip
+        return BAD_XP
+    return done
