@@ -22,14 +22,16 @@ from interrobot.exceptions import InvalidParameterError
 
 
 def add_parser(sub) -> None:
-    from interrobot.experiments.registry import experiment_names
+    from interrobot.experiments.registry import experiment_names, get_experiments
 
     names = experiment_names()
+    default = " ".join(e.name for e in get_experiments(None))
     p = sub.add_parser(
         "reproduce",
         help=f"rerun the paper's experiments ({', '.join(names)}): Table II, figures, a report",
         description=(
-            "Run the grid of the named experiments (default: all) over seeds, reusing what runs "
+            f"Run the grid of the named experiments (default: the paper's, {default}) over seeds, "
+            "reusing what runs "
             "share (babbling, correspondences, scratch runs) and every finished run in "
             "OUT/store: an interrupted run continues where it stopped. Writes report.md (claim "
             "by claim), Table II and the other tables as CSV, and the figures to OUT. --quick "
@@ -37,7 +39,8 @@ def add_parser(sub) -> None:
         ),
     )
     p.add_argument(
-        "experiments", nargs="*", metavar="EXPERIMENT", help=f"{' '.join(names)} (default: all)"
+        "experiments", nargs="*", metavar="EXPERIMENT", help=f"{' '.join(names)} (default: {default}; "
+        "the others, beyond the paper, by name)"
     )
     p.add_argument("--quick", action="store_true", help="headline result only (E1, youbot)")
     p.add_argument(

@@ -371,6 +371,7 @@ EXPERIMENTS.add(
         claims=claims,
         report=report,
         in_sensitivity=False,  # its cells are per learner; the sensitivity table is LWPR's
+        in_default=False,  # beyond the paper, and 3x the paper's grid: run by name
         learners=("lwpr", "issgpr", "lgp"),
     ),
 )
