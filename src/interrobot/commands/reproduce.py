@@ -39,8 +39,10 @@ def add_parser(sub) -> None:
         ),
     )
     p.add_argument(
-        "experiments", nargs="*", metavar="EXPERIMENT", help=f"{' '.join(names)} (default: {default}; "
-        "the others, beyond the paper, by name)"
+        "experiments",
+        nargs="*",
+        metavar="EXPERIMENT",
+        help=f"{' '.join(names)} (default: {default}; the others, beyond the paper, by name)",
     )
     p.add_argument("--quick", action="store_true", help="headline result only (E1, youbot)")
     p.add_argument(
