@@ -35,6 +35,8 @@ if TYPE_CHECKING:
 TARGET_BABBLING = "target-babbling"
 SOURCE_BABBLING = "source-babbling"
 SOURCE_SCRATCH = "source-scratch"
+#: What every initialisation that maps a source's experience needs.
+TRANSFER_NEEDS = (TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH)
 
 
 @dataclass
@@ -140,7 +142,7 @@ def _transfer_init(name: str) -> Initialisation | None:
         _transfer,
         f"transfer-{entry.label}",
         needs_source=True,
-        needs=(TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH),
+        needs=TRANSFER_NEEDS,
         map=map_name,
         description=f"the source's experience mapped by {entry.description}",
     )
@@ -276,7 +278,7 @@ def _method(name: str, label: str, description: str, **settings) -> None:
             _transfer,
             label,
             needs_source=True,
-            needs=(TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH),
+            needs=TRANSFER_NEEDS,
             description=description,
             transfer=TransferSettings(**settings),
         ),
@@ -363,7 +365,7 @@ def _ablation(name: str, prepare, label: str, description: str) -> None:
             prepare,
             label,
             needs_source=True,
-            needs=(TARGET_BABBLING, SOURCE_BABBLING, SOURCE_SCRATCH),
+            needs=TRANSFER_NEEDS,
             description=description,
             transfer=TransferSettings(map="pa"),
             diagnostic=True,
