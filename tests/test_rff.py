@@ -44,21 +44,33 @@ def test_rank_one_updates_equal_the_batch_solve(lam):
     np.testing.assert_allclose(model.predict_one(X[0]), model.predict(X[:1])[0], rtol=1e-12)
 
 
-def test_cholesky_update_and_its_solve_vector():
+def test_cholesky_update_and_its_solves_on_the_leading_block():
+    # The kernels work on R[:m, :m] of a larger array (LGP's sparse sets) and leave the rest.
     rng = np.random.default_rng(0)
-    M = rng.normal(size=(30, 30))
-    A = M @ M.T + 30 * np.eye(30)
-    R = np.ascontiguousarray(np.linalg.cholesky(A).T)
-    x = rng.normal(size=30)
-    g = np.zeros(30)
-    _gp.chol_update(R, x.copy(), 30, g)
-    np.testing.assert_allclose(R.T @ R, A + np.outer(x, x), rtol=1e-12, atol=1e-10)
-    np.testing.assert_allclose(np.triu(R), R)
-    np.testing.assert_allclose(g, np.linalg.solve(R.T, x), rtol=1e-10)
-    b = rng.normal(size=30)
+    m, size = 30, 37
+    M = rng.normal(size=(m, m))
+    A = M @ M.T + m * np.eye(m)
+    R = rng.normal(size=(size, size))
+    R[:m, :m] = np.linalg.cholesky(A).T
+    outside = R.copy()
+    x = np.concatenate([rng.normal(size=m), np.full(size - m, 7.0)])
+    g = np.zeros(size)
+    _gp.chol_update(R, x.copy(), m, g)
+    Rm = R[:m, :m]
+    np.testing.assert_allclose(Rm.T @ Rm, A + np.outer(x[:m], x[:m]), rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(np.triu(Rm), Rm)
+    np.testing.assert_array_equal(R[m:], outside[m:])
+    np.testing.assert_array_equal(R[:, m:], outside[:, m:])
+    np.testing.assert_allclose(g[:m], np.linalg.solve(Rm.T, x[:m]), rtol=1e-10)
+    b = np.concatenate([rng.normal(size=m), np.full(size - m, 3.0)])
     v = b.copy()
-    _gp.solve_r(R, v, 30)
-    np.testing.assert_allclose(R @ v, b, rtol=1e-10)
+    _gp.solve_r(R, v, m)
+    np.testing.assert_allclose(Rm @ v[:m], b[:m], rtol=1e-10)
+    v2 = b.copy()
+    _gp.solve_rt(R, v2, m)
+    np.testing.assert_allclose(Rm.T @ v2[:m], b[:m], rtol=1e-10)
+    np.testing.assert_array_equal(v[m:], b[m:])
+    np.testing.assert_array_equal(v2[m:], b[m:])
 
 
 def test_predictive_variance_is_the_bayesian_one():
