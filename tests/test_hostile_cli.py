@@ -11,6 +11,7 @@ import json
 import os
 import shutil
 
+import numpy as np
 import pytest
 
 from interrobot.cli import main
@@ -359,3 +360,25 @@ def test_robots_lists_star_speeds_against_limits(capsys):
     assert rows[("youbot", "p1")].endswith("1.57  EXCEEDS")
     assert rows[("youbot", "1")].split()[-1] == "1.57"
     assert rows[("pincher", "1")].split()[-1] == "none"
+
+
+def test_run_made_under_other_learner_defaults_ends_in_one_line(tmp_path, capsys):
+    """A stored run whose learner had other settings than this version's defaults (as after a
+    default changed): ``learn`` into the same folder refuses in one line and changes nothing."""
+    from interrobot.storage import read_record, write_record
+
+    out = tmp_path / "D"
+    argv = ["learn", "planar2", "--trials", "5", "--out", str(out)]
+    assert main(argv) == 0
+    capsys.readouterr()
+    (record,) = [p for p in (out / "runs").iterdir() if "scratch" in p.name]
+    rec = read_record(record)
+    rec.pop("sha256")
+    rec["learner"]["params"]["init_D"] = 1.0 + float(np.max(rec["learner"]["params"]["init_D"]))
+    write_record(record, rec)
+    before = _listing(out)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("interrobot: error: ") and "init_D" in err
+    assert "Traceback" not in err
+    assert _listing(out) == before

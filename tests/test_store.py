@@ -214,3 +214,35 @@ def test_report_is_rewritten_whole_or_not_at_all(clean, tmp_path, monkeypatch):
     write_report(Store(root), [EXP], records, str(out), **{**args, "command": "third"})
     assert "`third`" in (out / "report.md").read_text()
     assert json.loads((out / "summary.json").read_text())["command"] == "third"
+
+
+def test_run_made_with_other_learner_settings_is_refused_and_kept(copy):
+    """A run key names the learner, not its defaults: a record whose learner had other settings
+    (a default changed since) is neither reused nor overwritten; one line names the setting."""
+    from interrobot.exceptions import StaleRunError
+
+    path = copy.result_path(RANDOM)
+    rec = read_record(path)
+    name = next(k for k, v in sorted(rec["learner"]["params"].items()) if type(v) is float)
+    old = rec["learner"]["params"][name]
+    _edit_record(path, lambda r: r["learner"]["params"].update({name: old * 2}))
+    before = open(path, "rb").read()
+    with pytest.raises(StaleRunError) as info:
+        run_grid(copy.root, SPECS, progress=False)
+    text = str(info.value)
+    assert "\n" not in text and text.startswith(path), text
+    assert f"{name} {json.dumps(old * 2)} (now {json.dumps(old)})" in text
+    assert "variant" in text and "--out" in text
+    assert open(path, "rb").read() == before
+    assert not os.path.exists(path + ".corrupt")
+    assert copy.has(SCRATCH)  # the other run still matches
+
+
+def test_learner_settings_compare_as_stored_floats_to_round_off():
+    from interrobot.experiments.store import _same
+
+    assert _same({"a": [1.0, 2.0], "b": "x"}, {"a": [1.0, 2.0 * (1 + 1e-12)], "b": "x"})
+    assert not _same({"a": [1.0, 2.0]}, {"a": [1.0, 2.0 * (1 + 1e-6)]})
+    assert not _same({"a": [1.0, 2.0]}, {"a": [1.0, 2.0, 3.0]})
+    assert not _same({"a": 1.0}, {"a": 1.0, "b": None})
+    assert not _same({"a": True}, {"a": 1})

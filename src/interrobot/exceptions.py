@@ -55,6 +55,11 @@ class CorruptFileError(InterrobotError):
     """A stored file is unreadable, truncated, edited or does not match what it should hold."""
 
 
+class StaleRunError(InterrobotError):
+    """A finished run in a store was made with other learner settings than this version gives
+    the same run key (a changed default): it is neither reused nor overwritten."""
+
+
 class RenderBackendError(InterrobotError):
     """Rendering cannot run: no headless OpenGL backend (EGL, OSMesa) or no video encoder; the
     message says what to install."""

@@ -115,6 +115,11 @@ def _record_digest(obj: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def json_text(obj) -> str:
+    """``obj`` as the JSON text a record stores (NumPy values as lists and numbers)."""
+    return json.dumps(obj, sort_keys=True, default=_json_default)
+
+
 def write_record(path: str | os.PathLike, obj: dict) -> None:
     """A JSON record with a SHA-256 of its content, atomically."""
     write_json(path, {**obj, RECORD_CHECKSUM: _record_digest(obj)})

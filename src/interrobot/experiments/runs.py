@@ -8,6 +8,8 @@ for a seed, a robot's scratch run of a star (deterministic: it needs no seed).
 
 from __future__ import annotations
 
+import functools
+import json
 import os
 import re
 import time
@@ -23,7 +25,7 @@ from interrobot.learning import LearningResult, learn_online
 from interrobot.robots import get_spec, load_robot, robot_key
 from interrobot.robots.card import is_card
 from interrobot.scenarios import star_key, star_trajectory
-from interrobot.storage import write_record
+from interrobot.storage import json_text, write_record
 
 #: The initialisation every other is compared with: its runs set the convergence threshold.
 BASELINE = "scratch"
@@ -131,6 +133,19 @@ def scratch_spec(robot: str, like: RunSpec, n_trials: int | None = None) -> RunS
         planar=like.planar,
         learner=like.learner,
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _learner_params_json(target: str, star: str, planar: bool, learner: str) -> str:
+    robot = load_robot(target)
+    traj = star_trajectory(robot, target, star_key(target, star, planar))
+    return json_text(make_learner(target, traj, learner).get_params())
+
+
+def expected_learner_params(spec: RunSpec) -> dict:
+    """The settings (``get_params()``, as a record stores them) of the learner this version
+    builds for the run: what a stored run's ``learner.params`` must equal to be reused."""
+    return json.loads(_learner_params_json(spec.target, spec.star, spec.planar, spec.learner))
 
 
 def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:

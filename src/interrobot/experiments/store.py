@@ -12,6 +12,7 @@ never used (``docs/reliability.md``).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -22,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from interrobot.control import TrialLog
-from interrobot.exceptions import CorruptFileError
+from interrobot.exceptions import CorruptFileError, StaleRunError
 from interrobot.learning import BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot, robot_key
 from interrobot.scenarios import star_key, star_spec
@@ -153,6 +154,7 @@ class Store:
         try:
             rec = read_record(path)
             _check_record(rec, spec, path)
+            _check_learner_settings(rec, spec, path)
             TrialLog.load(self.first_log_path(spec))
             if spec.init == "scratch":
                 self._load_experience(spec)
@@ -252,6 +254,55 @@ def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
     for k in ("trial_length", "babbling_time", "init_wall_time"):
         if not _is_number(rec.get(k)) or not math.isfinite(rec[k]):
             raise CorruptFileError(f"{path}: {k} missing or not a finite number")
+
+
+def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
+    """The run's learner had the settings this version gives its key. The key names the learner
+    (or variant), not its defaults: a run made before a default changed would otherwise be
+    reused as if it were the new one. Records older than the ``learner`` entry are not checked."""
+    from interrobot.experiments.runs import expected_learner_params
+
+    stored = rec.get("learner", {}).get("params") if isinstance(rec.get("learner"), dict) else None
+    if stored is None:
+        return
+    expected = expected_learner_params(spec)
+    names = sorted(set(stored) | set(expected))
+    changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
+    if changed:
+        what = ", ".join(
+            f"{k} {_short(stored.get(k))} (now {_short(expected.get(k))})" for k in changed
+        )
+        raise StaleRunError(
+            f"{path}: run {spec.key!r} was made with learner settings {what}; this version's "
+            "defaults differ, so it is not reused: write to a new --out folder, or name the old "
+            "settings as a learner variant (NAME:param=value,...) to reuse the run"
+        )
+
+
+def _same(a, b) -> bool:
+    """Equal as stored in JSON, floats to 1e-9 relative (their last digit may differ between
+    NumPy versions)."""
+    if isinstance(a, dict) or isinstance(b, dict):
+        return isinstance(a, dict) and isinstance(b, dict) and a.keys() == b.keys() and all(
+            _same(a[k], b[k]) for k in a
+        )
+    if isinstance(a, list | tuple) or isinstance(b, list | tuple):
+        return (
+            isinstance(a, list | tuple)
+            and isinstance(b, list | tuple)
+            and len(a) == len(b)
+            and all(_same(x, y) for x, y in zip(a, b, strict=True))
+        )
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if _is_number(a) and _is_number(b):
+        return a == b or math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    return a == b
+
+
+def _short(v) -> str:
+    text = json.dumps(v)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _is_number(v) -> bool:
