@@ -160,7 +160,7 @@ EDITS = {
     ),
     "rf_md not diagonal": (dict(rf_md=lambda c: c + 1), "rf_md: must equal the diagonal of rf_M"),
     "lambda > 1": (
-        dict(rf_vec=lambda c: np.where(np.arange(K.NVEC)[:, None] == K.LAM, 2.0, c)),
+        dict(rf_vec=lambda c: np.where(np.arange(K.NVEC_FILE)[:, None] == K.LAM, 2.0, c)),
         "rf_vec: forgetting factors must be in (0, 1]",
     ),
     "negative count": (

@@ -450,6 +450,7 @@ def test_pruning_removes_the_narrower_rf():
     m._s_rf_mat[0, 1] = m._s_rf_mat[0, 0]
     m._s_rf_mat[0, 1, K.D_] = [[4.0]]
     m._s_rf_vec[0, 1] = m._s_rf_vec[0, 0]
+    m._s_rf_vec[0, 1, K.DDIAG] = [4.0]  # its derived copy
     m._s_rf_int[0, 1] = m._s_rf_int[0, 0]
     m._s_n_rf[0] = 2
     m.partial_fit(X[2:], [0.0])

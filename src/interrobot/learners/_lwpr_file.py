@@ -182,7 +182,7 @@ def _check(arrays: dict[str, np.ndarray]) -> dict[str, Any]:
         rf_M=(n_out, cap, n, n),
         rf_md=(n_out, cap, n),
         rf_mat=(n_out, cap, K.NMAT, n, n),
-        rf_vec=(n_out, cap, K.NVEC, n),
+        rf_vec=(n_out, cap, K.NVEC_FILE, n),
         rf_sc=(n_out, cap, K.NSC),
         rf_int=(n_out, cap, K.NINT),
     )

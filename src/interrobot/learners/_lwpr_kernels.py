@@ -45,7 +45,10 @@ NDATA = 7  # forgetting count of samples seen, per projection
 LAM = 8  # forgetting factor lambda of projection r
 HTR = 9  # full metric gradient: forgetting sum of w s_r e_cv / (1 - h) (the paper's H)
 RTR = 10  # full metric gradient: forgetting sum of w^2 s_r^2 e_cv^2 / (1 - h) (the paper's R)
-NVEC = 11
+NVEC_FILE = 11  # the slots above are the learned state (saved); the two below are derived
+DDIAG = 11  # copy of the diagonal of D_, contiguous (the diagonal metric step reads it)
+ADIAG = 12  # copy of the diagonal of ALPHA, contiguous
+NVEC = 13
 
 # Slots of rf_sc: scalars.
 BETA0 = 0  # weighted output mean (intercept)
@@ -189,6 +192,8 @@ def _init_rf(o, k, xn, yn, M0, D0, A0, fprm, rf_c, rf_M, rf_md, rf_mat, rf_vec, 
             mat[D_, i, j] = D0[i, j]
             mat[ALPHA, i, j] = A0[i, j]
             mat[LOGA, i, j] = min(max(math.log(A0[i, j]), LOGA_MIN), LOGA_MAX)
+        vec[DDIAG, i] = D0[i, i]
+        vec[ADIAG, i] = A0[i, i]
     rf_sc[o, k, BETA0] = yn
     rf_sc[o, k, SUME2] = 0.0
     # Two projections to start with (the add test compares the last two), one if n == 1.
@@ -308,7 +313,7 @@ def _scan_rf(j, o, n_c, tail, cidx):
 
 @_jit_inline
 def _update_metric(
-    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, rf_vec, ws
 ):
     """One gradient step on the Cholesky factor M of RF k, then D = MᵀM (both in place, and the
     diagonal copy rf_md).
@@ -320,7 +325,7 @@ def _update_metric(
     """
     if fprm[F_DIAG_ONLY] > 0.5:
         _update_metric_diag(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md,
-                            rf_mat)  # fmt: skip
+                            rf_mat, rf_vec)  # fmt: skip
         return
     n = dx.shape[0]
     meta = fprm[F_META] > 0.5
@@ -391,17 +396,21 @@ def _update_metric(
             rf_mat[o, k, D_, j, i] = acc
     for i in range(n):
         rf_md[o, k, i] = rf_M[o, k, i, i]
+        rf_vec[o, k, DDIAG, i] = rf_mat[o, k, D_, i, i]
+        rf_vec[o, k, ADIAG, i] = rf_mat[o, k, ALPHA, i, i]
 
 
 @_jit_inline
 def _update_metric_diag(
-    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat
+    o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, rf_vec
 ):
     """_update_metric for a diagonal M, the same arithmetic in the same order. M is read from its
     contiguous copy rf_md (equal to M's diagonal), and M's and D's diagonals, one cache line
     apart per element in the state arrays, are written only where a value changes: late in
     learning the step scale tm makes most steps smaller than M's rounding, and these scattered
-    writes (and their cache misses) were the bulk of the step's cost."""
+    writes (and their cache misses) were the bulk of the step's cost. For the same reason D's and
+    ALPHA's diagonals are read from their contiguous copies in rf_vec (DDIAG, ADIAG), and both
+    places are written."""
     n = dx.shape[0]
     meta = fprm[F_META] > 0.5
     penalty = fprm[F_PENALTY]
@@ -415,7 +424,7 @@ def _update_metric_diag(
     max_step = 0.1 * max_m
     for a in range(n):
         mold = rf_md[o, k, a]
-        d_aa = rf_mat[o, k, D_, a, a]
+        d_aa = rf_vec[o, k, DDIAG, a]
         md_aa = mold * d_aa  # (M D)_aa, before M changes
         dq = 2.0 * (0.0 + mold * dx[a]) * dx[a]
         dwdM = dwdq * dq
@@ -424,13 +433,16 @@ def _update_metric_diag(
             la = rf_mat[o, k, LOGA, a, a] - meta_rate * grad * rf_mat[o, k, HMETA, a, a]
             la = min(max(la, LOGA_MIN), LOGA_MAX)
             rf_mat[o, k, LOGA, a, a] = la
-            rf_mat[o, k, ALPHA, a, a] = math.exp(la)
-        alpha = rf_mat[o, k, ALPHA, a, a]
+            alpha = math.exp(la)
+            rf_mat[o, k, ALPHA, a, a] = alpha
+            rf_vec[o, k, ADIAG, a] = alpha
+        alpha = rf_vec[o, k, ADIAG, a]
         step = -alpha * tm * grad
         mnew = mold
         if abs(step) > max_step:
             alpha *= 0.5
             rf_mat[o, k, ALPHA, a, a] = alpha
+            rf_vec[o, k, ADIAG, a] = alpha
             if meta:
                 la = min(max(math.log(alpha), LOGA_MIN), LOGA_MAX)
                 rf_mat[o, k, LOGA, a, a] = la
@@ -450,6 +462,7 @@ def _update_metric_diag(
         d_new = mnew * mnew
         if d_new != d_aa:
             rf_mat[o, k, D_, a, a] = d_new
+            rf_vec[o, k, DDIAG, a] = d_new
 
 
 @_jit_inline
@@ -513,7 +526,9 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
     else:
         dwdq = -0.5 * (1.0 - 0.25 * q)
         ddwdqdq = 0.125
-    _update_metric(o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws)
+    _update_metric(
+        o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, rf_vec, ws
+    )
     # The traces take this sample after its own gradient (they hold the earlier samples).
     gh = w / (1.0 - h) * e_cv * tm
     gr = w * w * e_cv * e_cv / (1.0 - h) * tm
@@ -647,8 +662,9 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
                 dwdq = -0.5 * (1.0 - 0.25 * q)
                 ddwdqdq = 0.125
             _update_metric(
-                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat, ws
-            )
+                o, k, dx, w, dwdq, ddwdqdq, dJ1dw, d2J1dw2, W, tm, fprm, rf_M, rf_md, rf_mat,
+                rf_vec, ws,
+            )  # fmt: skip
 
     # 5. Forgetting schedule: lambda moves from init_lambda towards final_lambda.
     tau = fprm[F_TAU_LAMBDA]

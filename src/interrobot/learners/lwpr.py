@@ -509,6 +509,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         for name in _STATE:
             a = getattr(self, "_s_" + name)
             arrays[name] = a[:, :used] if name in _RF_ARRAYS else a
+        arrays["rf_vec"] = arrays["rf_vec"][:, :, : K.NVEC_FILE]  # the rest is derived
         meta = dict(
             format=FILE_FORMAT,
             version=FILE_VERSION,
@@ -540,6 +541,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         model._y_1d = meta["y_1d"]
         for name in F.SETUP + _STATE:
             setattr(model, "_s_" + name, np.ascontiguousarray(arrays[name]))
+        model._s_rf_vec = _with_derived_slots(model._s_rf_vec, model._s_rf_mat)
         model._finish_setup()
         return model
 
@@ -745,6 +747,16 @@ class LWPR(RegressorMixin, BaseEstimator):
         tags.target_tags.multi_output = True
         tags.target_tags.single_output = True
         return tags
+
+
+def _with_derived_slots(vec: np.ndarray, mat: np.ndarray) -> np.ndarray:
+    """rf_vec as a file holds it (the learned slots) with the kernels' derived slots appended:
+    contiguous copies of the diagonals of D and of the learning rates."""
+    full = np.zeros(vec.shape[:2] + (K.NVEC, vec.shape[3]))
+    full[:, :, : K.NVEC_FILE] = vec
+    full[:, :, K.DDIAG] = np.diagonal(mat[:, :, K.D_], axis1=-2, axis2=-1)
+    full[:, :, K.ADIAG] = np.diagonal(mat[:, :, K.ALPHA], axis1=-2, axis2=-1)
+    return full
 
 
 def _as_float_array(a: Any, name: str) -> np.ndarray:
