@@ -345,6 +345,21 @@ def test_update_predict_one_equals_update_one_then_predict_one():
     with pytest.raises(InvalidInputError, match="finite"):  # a bad sample changes nothing
         a.update_predict_one(np.full(3, np.nan), Y[-1], Xd[-1])
     assert a.n_data_ == n_data + 1
+    huge = np.array([0.0, 1e200, 0.0])  # beyond MAX_SCALE: refused, naming the column
+    with pytest.raises(InvalidInputError, match="X column 1 has a value of magnitude 1e"):
+        a.update_predict_one(huge, Y[-1], Xd[-1])
+    with pytest.raises(InvalidInputError, match="y column 0"):
+        a.update_predict_one(Xm[-1], np.array([1e200, 0.0]), Xd[-1])
+    assert a.n_data_ == n_data + 1
+    with pytest.raises(InvalidInputError, match="X column 1"):  # the update first, then this
+        a.update_predict_one(Xm[-1], Y[-1], huge)
+    assert a.n_data_ == n_data + 2
+    # Other types take the general path, with the same result as the float64 vectors.
+    c = pickle.loads(pickle.dumps(a))
+    got = a.update_predict_one(list(Xm[0]), Y[0].astype(np.float32), Xd[1].astype(np.float32))
+    want = c.update_predict_one(Xm[0], Y[0].astype(np.float32).astype(np.float64),
+                                Xd[1].astype(np.float32).astype(np.float64))
+    np.testing.assert_array_equal(got, want)
 
 
 def test_deterministic():

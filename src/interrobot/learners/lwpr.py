@@ -47,6 +47,7 @@ CACHE_RADIUS = 0.5
 # Largest |x / norm_in| and |y / norm_out| accepted: the kernels square and multiply these (sums
 # of squares, metric gradients), and at 1e154 a square overflows; realistic values are < 1e6.
 MAX_SCALE = 1e100
+_F8 = np.dtype(np.float64)
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 _DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
@@ -63,7 +64,9 @@ _STATE = (
     "rf_int",
 )
 # Derived per-process caches, never saved or pickled.
-_CACHED = ("_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl", "_ak")
+_CACHED = (
+    "_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl", "_ak", "_one_shapes"
+)
 _RF_ARRAYS = ("rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc", "rf_int")
 
 
@@ -226,6 +229,33 @@ class LWPR(RegressorMixin, BaseEstimator):
         Same checks and results as the two calls."""
         k_fit = getattr(self, "_k_fit", None)
         if (
+            k_fit is not None
+            and type(x) is np.ndarray
+            and type(y) is np.ndarray
+            and type(x_next) is np.ndarray
+            and x.dtype == _F8
+            and y.dtype == _F8
+            and x_next.dtype == _F8
+            and x.shape == x_next.shape == self._one_shapes[0]
+            and y.shape == self._one_shapes[1]
+        ):
+            # The control loop's case (float64 vectors of the right sizes): the range checks are
+            # made in the kernel, which leaves everything unchanged if one is not certain.
+            X2, Y2, Xp = x.reshape(1, -1), y.reshape(1, -1), x_next.reshape(1, -1)
+            Yp = np.empty((1, self.n_outputs_))
+            done = K.update_predict_checked(X2, Y2, Xp, Yp, *self._lim2, *k_fit)
+            if done == 1:
+                return Yp[0]
+            if done == K.CHECK_SCALE:
+                self._check_scale(X2, Y2)  # raises if a value is really beyond the range
+                done = K.update_predict(X2, Y2, Xp, Yp, *k_fit)
+                if done == 1:
+                    return Yp[0]
+            if done != K.XP_FAR:
+                if done != K.BAD_XP:
+                    self._continue(X2, Y2, done, True)
+                return self.predict_one(x_next)  # names a bad x_next, after the update
+        elif (
             k_fit is not None
             and not (np.iscomplexobj(x) or np.iscomplexobj(y) or np.iscomplexobj(x_next))
             and np.ndim(y) <= 1
@@ -678,6 +708,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self._cfl = np.zeros(1 + n)
         self._cfl[0] = CACHE_RADIUS * reach
         self._ak = np.zeros(self._s_rf_c.shape[1], dtype=np.int64)  # the kernels' RF lists
+        self._one_shapes = ((n,), (self.n_outputs_,))
         self._bind()
 
     def _bind(self) -> None:
