@@ -758,12 +758,13 @@ def _update_output(
     cached,
     cidx,
     cint,
-    ak,
+    act,
 ):
     """Update every active RF of output o with (xn, yn), then create or prune one RF; with
     `cached`, only the RFs the candidate cache lists are visited (the same ones that matter).
 
-    Two passes: the scan lists the active RFs in ak, then they are updated in the same order (an
+    Two passes: the scan lists the active RFs in act (rows: index, q, w), then they are updated
+    in the same order (an
     update changes only its own RF, so this is the interleaved order's result). The scan stays a
     tight loop and the update is inlined: a call per RF, passing the state arrays, cost more
     than a small RF's update."""
@@ -793,13 +794,18 @@ def _update_output(
             w_sec = w
             k_sec = k
         if w > W_ACTIVE:
-            ak[n_act] = k
+            act[n_act, 0] = k
+            act[n_act, 1] = q
+            act[n_act, 2] = w
             n_act += 1
     for a in range(n_act):
-        k = ak[a]
-        q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)  # as in the scan; dx
-        w = _kernel_w(q, kernel)  # complete, since q <= q_stop
-        _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws)
+        k = int(act[a, 0])
+        for i in range(xn.shape[0]):  # dx as the scan computed it (complete, since q <= q_stop)
+            dx[i] = xn[i] - rf_c[o, k, i]
+        _update_rf(
+            o, k, xn, yn, act[a, 2], act[a, 1], dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
+            rf_int, ws,
+        )  # fmt: skip
 
     if w_max <= w_gen:
         k = n_rf[o]
@@ -877,7 +883,7 @@ def partial_fit_batch(
     cidx,
     cint,
     cfl,
-    ak,
+    act,
 ):
     """Sequential updates with samples X[start:], Y[start:]; returns the index of the first sample
     not processed: len(X), or earlier when some output has no free RF slot left (the caller grows
@@ -939,7 +945,7 @@ def partial_fit_batch(
                 cached,
                 cidx,
                 cint,
-                ak,
+                act,
             )
     return N
 
@@ -986,7 +992,7 @@ def predict_batch(
     cidx,
     cint,
     cfl,
-    ak,
+    act,
 ):
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
@@ -1027,12 +1033,14 @@ def predict_batch(
                 q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
                     continue
-                if _kernel_w(q, kernel) > cutoff:
-                    ak[n_act] = k
+                w = _kernel_w(q, kernel)
+                if w > cutoff:
+                    act[n_act, 0] = k
+                    act[n_act, 2] = w
                     n_act += 1
             for a in range(n_act):
-                k = ak[a]
-                w = _kernel_w(_distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx), kernel)
+                k = int(act[a, 0])
+                w = act[a, 2]
                 yk, var_k = _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws)
                 if sw == 0.0:
                     shift = yk
@@ -1081,7 +1089,7 @@ def update_predict(
     cidx,
     cint,
     cfl,
-    ak,
+    act,
 ):
     """One control period of the online loop in one call: the update with the measured sample
     (X, Y: one row each), then the prediction at the next desired input Xp into Yp, both through
@@ -1089,13 +1097,13 @@ def update_predict(
     1 (else the caller finishes the update and predicts), and BAD_XP if Xp is not finite."""
     done = partial_fit_batch(
         X, Y, 0, True, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat, n_rf,
-        n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+        n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, act,
     )  # fmt: skip
     if done != 1:
         return done
     if predict_batch(
         Xp, W_ACTIVE, False, Yp, Yp, True, fprm, norm_in, norm_out, n_rf, rf_c, rf_M, rf_md,
-        rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+        rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, act,
     ):  # fmt: skip
         return BAD_XP
     return done
@@ -1108,7 +1116,7 @@ CHECK_SCALE = -5  # update_predict_checked: x or y is not certainly in range (no
 @_jit
 def update_predict_checked(
     X, Y, Xp, Yp, lim2_x, lim2_y, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat,
-    n_rf, n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+    n_rf, n_pruned, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, act,
 ):  # fmt: skip  # pragma: no cover - compiled
     """update_predict after the range checks LWPR.update_predict_one needs, made here rather than
     in NumPy (three calls' overhead per control period): XP_FAR if |x_next|^2 is not <= lim2_x
@@ -1129,5 +1137,5 @@ def update_predict_checked(
         return CHECK_SCALE
     return update_predict(
         X, Y, Xp, Yp, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat, n_rf, n_pruned,
-        rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, ak,
+        rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws, cidx, cint, cfl, act,
     )  # fmt: skip

@@ -65,7 +65,7 @@ _STATE = (
 )
 # Derived per-process caches, never saved or pickled.
 _CACHED = (
-    "_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl", "_ak", "_one_shapes"
+    "_k_fit", "_k_pred", "_no_conf", "_ws", "_lim2", "_cidx", "_cint", "_cfl", "_act", "_one_shapes"
 )
 _RF_ARRAYS = ("rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc", "rf_int")
 
@@ -707,7 +707,9 @@ class LWPR(RegressorMixin, BaseEstimator):
         self._cint = np.zeros(K.cache_ints(self.n_outputs_), dtype=np.int64)
         self._cfl = np.zeros(1 + n)
         self._cfl[0] = CACHE_RADIUS * reach
-        self._ak = np.zeros(self._s_rf_c.shape[1], dtype=np.int64)  # the kernels' RF lists
+        # The kernels' lists of active RFs, rows (index, q, activation): the second pass over
+        # them reuses the scan's q and activation instead of computing them again.
+        self._act = np.zeros((self._s_rf_c.shape[1], 3))
         self._one_shapes = ((n,), (self.n_outputs_,))
         self._bind()
 
@@ -726,7 +728,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._cidx,
             self._cint,
             self._cfl,
-            self._ak,
+            self._act,
         )
         self._k_pred = (
             self._s_fprm,
@@ -744,7 +746,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             self._cidx,
             self._cint,
             self._cfl,
-            self._ak,
+            self._act,
         )
 
     def _grow(self) -> None:
@@ -758,7 +760,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             setattr(self, "_s_" + name, b)
         self._cidx = np.zeros(self._s_rf_c.shape[:2], dtype=np.int64)
         self._cint[0] = 0
-        self._ak = np.zeros(self._s_rf_c.shape[1], dtype=np.int64)
+        self._act = np.zeros((self._s_rf_c.shape[1], 3))
         self._bind()
 
     def __getstate__(self) -> dict[str, Any]:
