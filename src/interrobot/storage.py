@@ -115,6 +115,12 @@ def _record_digest(obj: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def json_types(obj):
+    """``obj`` with NumPy arrays and scalars as the lists and numbers JSON stores (dict order
+    kept); raises TypeError for anything JSON cannot hold, so a bad value fails loudly."""
+    return json.loads(json.dumps(obj, default=_json_default))
+
+
 def json_text(obj) -> str:
     """``obj`` as the JSON text a record stores (NumPy values as lists and numbers)."""
     return json.dumps(obj, sort_keys=True, default=_json_default)

@@ -129,18 +129,6 @@ def positive_vector(value: Any, n: int, name: str) -> np.ndarray:
     return a
 
 
-def jsonable(params: dict[str, Any]) -> dict[str, Any]:
-    out = {}
-    for key, value in params.items():
-        if isinstance(value, np.ndarray):
-            value = value.tolist()
-        elif isinstance(value, np.generic):
-            value = value.item()
-        out[key] = value
-    json.dumps(out)  # fails loudly on a parameter that cannot be stored
-    return out
-
-
 # ---------------------------------------------------------------------- hyper-parameters
 
 
@@ -287,8 +275,64 @@ class KernelEstimatorMixin:
         if hasattr(self, self._fitted_attribute):
             self._bind()
 
+    # ------------------------------------------------------------ save and load
+    # Both learners' files: ``meta_json`` (format, version, params, the fitted scalars below and
+    # the learner's own extra fields) and their arrays (docs/learners.md).
+
+    _file_format = ""
+    _file_version = 1
+    _META = ("n_features_in", "n_outputs", "single_output", "optimized", "signal_var",
+             "noise_var", "n_samples_seen")  # fmt: skip
+
+    def _save_npz(self, path, arrays: dict[str, np.ndarray], **extra: Any) -> None:
+        from interrobot.storage import json_types, save_npz_atomic
+
+        meta = dict(
+            format=self._file_format,
+            version=self._file_version,
+            params=json_types(self.get_params()),
+            **{name: getattr(self, name + "_") for name in self._META},
+            **extra,
+        )
+        save_npz_atomic(path, meta_json=np.array(json.dumps(meta)), **arrays)
+
+    @classmethod
+    def _read_npz(cls, path, names, dtype=None) -> tuple[Any, dict, dict[str, np.ndarray], str]:
+        """The model with the file's hyper-parameters and fitted scalars, the meta dict, the
+        named arrays and the path as text; the format and version checked."""
+        import os
+
+        where = os.fspath(path)
+        fmt, version = cls._file_format, cls._file_version
+        try:
+            with np.load(where, allow_pickle=False) as f:
+                meta = json.loads(str(f["meta_json"]))
+                arrays = {name: np.ascontiguousarray(f[name], dtype=dtype) for name in names}
+        except (KeyError, ValueError, OSError) as exc:
+            raise InvalidInputError(f"{where!r} is not an {fmt} file: {exc}") from None
+        if meta.get("format") != fmt or meta.get("version") != version:
+            raise InvalidInputError(f"{where!r} is not an {fmt} file of version {version}")
+        model = cls(**meta["params"])
+        model.n_features_in_, model.n_outputs_ = int(meta["n_features_in"]), int(meta["n_outputs"])
+        model.single_output_ = bool(meta["single_output"])
+        model.optimized_ = bool(meta["optimized"])
+        model.signal_var_ = float(meta["signal_var"])
+        model.noise_var_ = float(meta["noise_var"])
+        model.n_samples_seen_ = int(meta["n_samples_seen"])
+        return model, meta, arrays, where
+
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.target_tags.multi_output = True
         tags.target_tags.single_output = True
         return tags
+
+
+def check_arrays(where: str, arrays: dict[str, np.ndarray], shapes: dict[str, tuple]) -> None:
+    """Each named array has its shape and only finite values, or one line says which does not."""
+    for name, shape in shapes.items():
+        a = arrays[name]
+        if a.shape != shape or not np.all(np.isfinite(a)):
+            raise InvalidInputError(
+                f"{where!r}: {name} has shape {a.shape}, expected {shape} and finite values"
+            )

@@ -35,7 +35,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from typing import Any
@@ -55,6 +54,7 @@ FILE_VERSION = 1
 _INITIAL_CAPACITY = 8
 # Learned arrays with a leading model index (only the first n_models_ are saved).
 _MODEL_ARRAYS = ("C", "Csum", "cnt", "U", "Y", "R", "alpha")
+_FITTED_ARRAYS = ("y_mean_", "y_scale_", "norm_in_", "length_scale_")
 _BAD_DATA = -1
 
 
@@ -247,6 +247,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         n_samples_seen_: Number of samples learned.
     """
 
+    _file_format, _file_version = FILE_FORMAT, FILE_VERSION
     _parameter_constraints: dict = {
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "signal_var": [Interval(Real, 0, None, closed="neither")],
@@ -482,27 +483,12 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the fitted model to an ``.npz`` file (format in docs/learners.md), atomically."""
-        from interrobot.storage import save_npz_atomic
-
         self._check_fitted()
         K = self.n_models_
-        meta = dict(
-            format=FILE_FORMAT,
-            version=FILE_VERSION,
-            params=_gp.jsonable(self.get_params()),
-            n_features_in=self.n_features_in_,
-            n_outputs=self.n_outputs_,
-            single_output=self.single_output_,
-            optimized=self.optimized_,
-            signal_var=self.signal_var_,
-            noise_var=self.noise_var_,
-            n_samples_seen=self.n_samples_seen_,
-            n_models=K,
-        )
         arrays = {name: getattr(self, "_s_" + name)[:K] for name in _MODEL_ARRAYS}
-        for name in ("y_mean_", "y_scale_", "norm_in_", "length_scale_"):
+        for name in _FITTED_ARRAYS:
             arrays[name] = getattr(self, name)
-        save_npz_atomic(path, meta_json=np.array(json.dumps(meta)), **arrays)
+        self._save_npz(path, arrays, n_models=K)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> LocalGPR:
@@ -511,30 +497,18 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         Raises:
             InvalidInputError: not such a file, another version, or inconsistent contents.
         """
-        where = os.fspath(path)
-        names = _MODEL_ARRAYS + ("y_mean_", "y_scale_", "norm_in_", "length_scale_")
-        try:
-            with np.load(where, allow_pickle=False) as f:
-                meta = json.loads(str(f["meta_json"]))
-                arrays = {name: np.ascontiguousarray(f[name]) for name in names}
-        except (KeyError, ValueError, OSError) as exc:
-            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file: {exc}") from None
-        if meta.get("format") != FILE_FORMAT or meta.get("version") != FILE_VERSION:
-            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file of version 1")
-        model = cls(**meta["params"])
-        n_in, n_out, K = int(meta["n_features_in"]), int(meta["n_outputs"]), int(meta["n_models"])
+        model, meta, arrays, where = cls._read_npz(path, _MODEL_ARRAYS + _FITTED_ARRAYS)
+        n_in, n_out, K = model.n_features_in_, model.n_outputs_, int(meta["n_models"])
         N = int(model.max_local)
-        shapes = dict(
-            C=(K, n_in), Csum=(K, n_in), cnt=(K,), U=(K, N, n_in), Y=(K, N, n_out),
-            R=(K, N, N), alpha=(K, N, n_out), y_mean_=(n_out,), y_scale_=(n_out,),
-            norm_in_=(n_in,), length_scale_=(n_in,),
-        )
-        for name, shape in shapes.items():
-            a = arrays[name]
-            if a.shape != shape or not np.all(np.isfinite(a)):
-                raise InvalidInputError(
-                    f"{where!r}: {name} has shape {a.shape}, expected {shape} and finite values"
-                )
+        _gp.check_arrays(
+            where,
+            arrays,
+            dict(
+                C=(K, n_in), Csum=(K, n_in), cnt=(K,), U=(K, N, n_in), Y=(K, N, n_out),
+                R=(K, N, N), alpha=(K, N, n_out), y_mean_=(n_out,), y_scale_=(n_out,),
+                norm_in_=(n_in,), length_scale_=(n_in,),
+            ),
+        )  # fmt: skip
         cnt = arrays["cnt"]
         if cnt.dtype.kind != "i" or np.any((cnt < 1) | (cnt > N)):
             raise InvalidInputError(f"{where!r}: cnt must be integers in [1, {N}]")
@@ -547,15 +521,9 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             b = np.zeros((cap,) + a.shape[1:], dtype=np.int64 if name == "cnt" else np.float64)
             b[:K] = a
             setattr(model, "_s_" + name, b)
-        for name in ("y_mean_", "y_scale_", "norm_in_", "length_scale_"):
+        for name in _FITTED_ARRAYS:
             setattr(model, name, arrays[name].astype(np.float64))
         model._s_nm = np.array([K], dtype=np.int64)
-        model.n_features_in_, model.n_outputs_ = n_in, n_out
-        model.single_output_ = bool(meta["single_output"])
-        model.optimized_ = bool(meta["optimized"])
-        model.signal_var_ = float(meta["signal_var"])
-        model.noise_var_ = float(meta["noise_var"])
-        model.n_samples_seen_ = int(meta["n_samples_seen"])
         model._bind()
         return model
 

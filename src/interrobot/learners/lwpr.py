@@ -32,7 +32,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
-from interrobot.storage import save_npz_atomic
+from interrobot.storage import json_types, save_npz_atomic
 from interrobot.validation import StrOptions, validate_params
 
 __all__ = ["LWPR", "load"]
@@ -543,7 +543,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         meta = dict(
             format=FILE_FORMAT,
             version=FILE_VERSION,
-            params=_jsonable(self.get_params()),
+            params=json_types(self.get_params()),
             n_features_in=self.n_features_in_,
             n_outputs=self.n_outputs_,
             y_1d=self._y_1d,
@@ -817,17 +817,6 @@ def load(path: str | os.PathLike) -> LWPR:
 
 
 # ------------------------------------------------------------------- validation
-
-
-def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
-    out = {}
-    for key, value in params.items():
-        if isinstance(value, np.ndarray):
-            value = value.tolist()
-        elif isinstance(value, np.generic):
-            value = value.item()
-        out[key] = value
-    return out
 
 
 def _scalar(params: dict[str, Any], name: str, lo: float, hi: float, lo_open: bool, hi_open: bool):

@@ -40,7 +40,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from typing import Any
@@ -159,6 +158,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     """
 
     _fitted_attribute = "w_"  # present once fitted (see _gp.KernelEstimatorMixin)
+    _file_format, _file_version = FILE_FORMAT, FILE_VERSION
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
@@ -381,23 +381,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the fitted model to an ``.npz`` file (format in docs/learners.md), atomically."""
-        from interrobot.storage import save_npz_atomic
-
         self._check_fitted()
-        meta = dict(
-            format=FILE_FORMAT,
-            version=FILE_VERSION,
-            params=_gp.jsonable(self.get_params()),
-            n_features_in=self.n_features_in_,
-            n_outputs=self.n_outputs_,
-            single_output=self.single_output_,
-            optimized=self.optimized_,
-            signal_var=self.signal_var_,
-            noise_var=self.noise_var_,
-            n_samples_seen=self.n_samples_seen_,
-        )
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
-        save_npz_atomic(path, meta_json=np.array(json.dumps(meta)), **arrays)
+        self._save_npz(path, {name: getattr(self, name) for name in _ARRAYS})
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> ISSGPR:
@@ -406,46 +391,27 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         Raises:
             InvalidInputError: not such a file, another version, or inconsistent contents.
         """
-        where = os.fspath(path)
-        try:
-            with np.load(where, allow_pickle=False) as f:
-                meta = json.loads(str(f["meta_json"]))
-                arrays = {name: np.ascontiguousarray(f[name], dtype=np.float64) for name in _ARRAYS}
-        except (KeyError, ValueError, OSError) as exc:
-            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file: {exc}") from None
-        if meta.get("format") != FILE_FORMAT or meta.get("version") != FILE_VERSION:
-            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file of version 1")
-        model = cls(**meta["params"])
-        n_in, n_out = int(meta["n_features_in"]), int(meta["n_outputs"])
-        D = int(model.n_features)
-        shapes = dict(
-            omega_=(D, n_in),
-            R_=(2 * D, 2 * D),
-            w_=(2 * D, n_out),
-            y_mean_=(n_out,),
-            y_scale_=(n_out,),
-            norm_in_=(n_in,),
-            length_scale_=(n_in,),
+        model, _, arrays, where = cls._read_npz(path, _ARRAYS, dtype=np.float64)
+        n_in, n_out, D = model.n_features_in_, model.n_outputs_, int(model.n_features)
+        _gp.check_arrays(
+            where,
+            arrays,
+            dict(
+                omega_=(D, n_in),
+                R_=(2 * D, 2 * D),
+                w_=(2 * D, n_out),
+                y_mean_=(n_out,),
+                y_scale_=(n_out,),
+                norm_in_=(n_in,),
+                length_scale_=(n_in,),
+            ),
         )
-        for name, shape in shapes.items():
-            a = arrays[name]
-            if a.shape != shape or not np.all(np.isfinite(a)):
-                raise InvalidInputError(
-                    f"{where!r}: {name} has shape {a.shape}, expected {shape} and finite values"
-                )
+        for name, a in arrays.items():
             setattr(model, name, a)
         if np.any(np.diag(model.R_) <= 0) or np.any(model.y_scale_ <= 0):
             raise InvalidInputError(f"{where!r}: R_ or y_scale_ is not positive")
-        model.n_features_in_, model.n_outputs_ = n_in, n_out
-        model.single_output_ = bool(meta["single_output"])
-        model.optimized_ = bool(meta["optimized"])
-        model.signal_var_ = float(meta["signal_var"])
-        model.noise_var_ = float(meta["noise_var"])
-        model.n_samples_seen_ = int(meta["n_samples_seen"])
         model._bind()
         return model
-
-    # ------------------------------------------------------------------ internals
 
 
 
