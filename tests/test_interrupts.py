@@ -86,6 +86,9 @@ def test_signal_ends_grid_and_rerun_matches(tmp_path, reference, mode, sig):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,  # its own group: the clean-up below can end it all
+        # As from a terminal: a suite started in the background (`cmd &`) hands its children
+        # SIGINT ignored, and Python then installs no KeyboardInterrupt handler.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     started = time.monotonic()
     family: list[psutil.Process] = []
