@@ -16,47 +16,26 @@ from interrobot.experiments.suite.e6 import CHOSEN as TRANSFER_CHOSEN
 from interrobot.experiments.suite.e7 import SELECT_LEARNERS
 from interrobot.experiments.tables import table_ii
 
+from .records import curve as _curve
+from .records import record
+
 E7 = EXPERIMENTS["E7"]
 E1 = EXPERIMENTS["E1"]
-
-
-def _record(target, star, init, errors, learner, seed=0, source=None, d=None):
-    return {
-        "spec": {
-            "target": target,
-            "star": star,
-            "init": init,
-            "seed": seed,
-            "source": source,
-            "latent_dim": d,
-            "planar": False,
-            "learner": learner,
-        },
-        "trials": [{"ee_rms": e, "peak_torque_ratio": 0.1, "wall_time": 0.5} for e in errors],
-        "trial_length": 8.4,
-        "babbling_time": 0.0 if init == "scratch" else 14.4,
-        "init_wall_time": 1.0,
-    }
-
-
-def _curve(converge_at, n=30, start=0.02, floor=0.001):
-    e = np.full(n, start)
-    e[converge_at - 1 :] = floor
-    return list(e)
 
 
 def _records(learner, scratch_at=20, transfer_at=4, floor=0.001, first=0.02, inits=None):
     recs = []
     for target, source in (("youbot", "pincher"), ("pincher", "youbot")):
         for star in ("1", "2"):
-            recs.append(_record(target, star, "scratch", _curve(scratch_at, floor=floor), learner))
+            scratch = _curve(scratch_at, floor=floor)
+            recs.append(record(target, star, "scratch", scratch, learner=learner))
             for seed in (5, 6):
                 recs.append(
-                    _record(target, star, "random", _curve(15, floor=floor), learner, seed)
+                    record(target, star, "random", _curve(15, floor=floor), seed, learner=learner)
                 )
                 for init in inits or ("transfer-pa", "transfer-lpa"):
                     e = _curve(transfer_at, floor=floor, start=first)
-                    recs.append(_record(target, star, init, e, learner, seed, source, 16))
+                    recs.append(record(target, star, init, e, seed, source, 16, learner))
     return recs
 
 
@@ -94,8 +73,8 @@ def _select_records(exp, learner, level):
     for spec in exp.runs((0, 1)):
         if spec.learner == learner:
             errors = list(np.full(spec.n_trials, level * 1e-3))
-            out.append(_record(spec.target, spec.star, spec.init, errors, learner, spec.seed,
-                               spec.source, spec.latent_dim))  # fmt: skip
+            out.append(record(spec.target, spec.star, spec.init, errors, spec.seed,
+                              spec.source, spec.latent_dim, learner))  # fmt: skip
     return out
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from interrobot.experiments.claims import saving_per_seed as saving
@@ -11,29 +10,8 @@ from interrobot.experiments.registry import EXPERIMENTS
 from interrobot.experiments.report import judge_claims
 from interrobot.experiments.tables import table_ii
 
-
-def _record(target, star, init, errors, seed=0, source=None, d=None):
-    return {
-        "spec": {
-            "target": target,
-            "star": star,
-            "init": init,
-            "seed": seed,
-            "source": source,
-            "latent_dim": d,
-            "planar": False,
-        },
-        "trials": [{"ee_rms": e, "peak_torque_ratio": 0.1} for e in errors],
-        "trial_length": 8.4,
-        "babbling_time": 0.0 if init == "scratch" else 14.4,
-    }
-
-
-def _curve(converge_at, n=30, start=0.02, floor=0.001):
-    """Error that falls to the floor at trial ``converge_at`` (1-based) and stays there."""
-    e = np.full(n, start)
-    e[converge_at - 1 :] = floor
-    return list(e)
+from .records import curve as _curve
+from .records import record as _record
 
 
 def _records(transfer_at, random_at=(20, 20)):

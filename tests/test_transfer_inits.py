@@ -13,6 +13,8 @@ from interrobot.experiments.runs import RunSpec
 from interrobot.experiments.store import Store
 from interrobot.experiments.suite.e6 import meets_goal, summary
 
+from .records import record as _rec
+
 SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
              n_source_trials=5, planar=True)  # fmt: skip
 
@@ -41,16 +43,6 @@ def test_multi_source_interleaves_both_sources_trial_by_trial(store):
     per_trial = len(one) // 5
     np.testing.assert_array_equal(X[:per_trial], one[:per_trial])  # youbot's first trial first
     assert set(stats["map_heldout_nmse_by_source"]) == {"youbot", "arm3"}
-
-
-def _rec(target, star, init, errors, seed=0, source=None, d=None):
-    return {
-        "spec": {"target": target, "star": star, "init": init, "seed": seed, "source": source,
-                 "latent_dim": d, "planar": False},
-        "trials": [{"ee_rms": e} for e in errors],
-        "trial_length": 8.4,
-        "babbling_time": 0.0 if init == "scratch" else 14.4,
-    }  # fmt: skip
 
 
 def test_e6_summary_measures_a_known_halving():
