@@ -826,3 +826,18 @@ def test_cross_2d_benchmark():
     assert np.mean(nmse) <= 0.040, (nmse, n_rf)  # measured 0.0386
     assert max(nmse) <= 0.060, (nmse, n_rf)
     assert all(35 <= k <= 60 for k in n_rf), n_rf
+
+
+def test_a_model_pickled_without_the_derived_slots_unpickles_and_learns_the_same():
+    """rf_vec's last slots (copies of D's and the rates' diagonals) are derived: a pickle made
+    before they existed gets them rebuilt, and then learns exactly as the model it came from."""
+    X, Y = _stream(3, 1, 400, seed=5)
+    a = LWPR(init_D=20.0).fit(X[:300], Y[:300])
+    state = pickle.loads(pickle.dumps(a)).__getstate__()  # arrays of its own
+    state["_s_rf_vec"] = state["_s_rf_vec"][:, :, : K.NVEC_FILE].copy()
+    b = LWPR.__new__(LWPR)
+    b.__setstate__(state)
+    np.testing.assert_array_equal(b._s_rf_vec, a._s_rf_vec)
+    a.partial_fit(X[300:], Y[300:])
+    b.partial_fit(X[300:], Y[300:])
+    np.testing.assert_array_equal(b.predict(X), a.predict(X))

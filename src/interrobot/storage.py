@@ -111,8 +111,7 @@ def read_json(path: str | os.PathLike):
 
 def _record_digest(obj: dict) -> str:
     body = {k: v for k, v in obj.items() if k != RECORD_CHECKSUM}
-    text = json.dumps(body, sort_keys=True, default=_json_default)
-    return hashlib.sha256(text.encode()).hexdigest()
+    return hashlib.sha256(json_text(body).encode()).hexdigest()
 
 
 def json_types(obj):

@@ -773,6 +773,8 @@ class LWPR(RegressorMixin, BaseEstimator):
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
         if hasattr(self, "n_features_in_"):
+            if self._s_rf_vec.shape[2] == K.NVEC_FILE:  # pickled before the derived slots
+                self._s_rf_vec = _with_derived_slots(self._s_rf_vec, self._s_rf_mat)
             self._finish_setup()
 
     def __sklearn_tags__(self):  # scikit-learn >= 1.6 tag protocol
