@@ -89,3 +89,20 @@ def test_bad_arguments_fail_fast_with_one_line(argv, message, tmp_path, capsys):
     assert not (tmp_path / "store" / "runs").exists() or not list(
         (tmp_path / "store" / "runs").iterdir()
     )
+
+
+def test_kernel_warm_up_says_so_only_when_it_is_slow(capsys, monkeypatch):
+    """Before a run, the learners' kernels are compiled (or loaded from numba's cache); only a
+    slow warm-up — a compile after an install — prints its one-line notice, to stderr."""
+    from interrobot.commands import _common
+    from interrobot.learners import LEARNERS
+
+    monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 600.0)
+    _common.warm_up_learners(LEARNERS.names() + ["lgp:w_gen=0.7"])  # every learner's loop calls
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 0.0)
+    _common.warm_up_learners(["lwpr", "lwpr"])
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("compiling the numba kernels of lwpr (")
+    _common.warm_up_learners([])
+    assert capsys.readouterr().err == ""

@@ -256,3 +256,27 @@ def pretrain(learner, X: np.ndarray, y: np.ndarray):
         raise NotFittedError("no samples to initialise the learner with")
     learner.partial_fit(X, y)
     return learner
+
+
+def compile_learner_kernels(names: Sequence[str], robot: str = "youbot") -> None:
+    """Make each named learner (or variant) do what a run does — a batch fit, then the control
+    loop's calls — on a few synthetic samples of ``robot``'s size, so that numba compiles its
+    kernels (or loads them from its on-disk cache) before the real work: once here rather than
+    in every worker process at the start of its first run."""
+    from interrobot.learners import make_learner
+    from interrobot.robots import load_robot
+    from interrobot.scenarios import star_trajectory
+
+    arm = load_robot(robot)
+    traj = star_trajectory(arm, robot, "1")
+    n = arm.n_dof
+    rng = np.random.default_rng(0)
+    X = traj.q[0] + 0.01 * rng.standard_normal((8, n))
+    for name in dict.fromkeys(names):
+        ff = LearnerFeedForward(make_learner(robot, traj, name))
+        ff.learner.partial_fit(np.hstack([X, 0 * X, 0 * X]), 0.1 * X)
+        ff.fitted = True
+        zero = np.zeros(n)
+        ff.predict(X[0], zero, zero)
+        ff.update(X[1], zero, zero, 0.1 * X[1])
+        ff.update_predict(X[2], zero, zero, 0.1 * X[2], X[3], zero, zero)

@@ -8,6 +8,7 @@ import errno
 import os
 import re
 import shutil
+import sys
 from collections.abc import Callable
 
 from interrobot.exceptions import InvalidParameterError
@@ -279,12 +280,43 @@ def progress_bar(total: int, desc: str):
     return update, bar
 
 
+#: A kernel warm-up slower than this is a numba compile (a cold cache), which is worth a notice.
+COMPILE_NOTICE_AFTER = 2.0
+
+
+def warm_up_learners(names) -> None:
+    """Compile the learners' kernels before the work starts, saying so if it takes long: after an
+    install or an upgrade numba compiles them once (minutes), with no run finishing meanwhile."""
+    import threading
+
+    from interrobot.learning import compile_learner_kernels
+
+    names = list(dict.fromkeys(names))
+    if not names:
+        return
+    notice = threading.Timer(
+        COMPILE_NOTICE_AFTER,
+        lambda: print(
+            f"compiling the numba kernels of {', '.join(names)} (once after an install or "
+            "upgrade, a few minutes; later runs load them from the cache)",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    notice.start()
+    try:
+        compile_learner_kernels(names)
+    finally:
+        notice.cancel()
+
+
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
     """A run (or its stored record) with a progress bar over its trials."""
     from interrobot.experiments.runs import run
 
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
+    warm_up_learners([spec.learner])
     update, bar = progress_bar(spec.n_trials, desc)
     try:
         return run(store, spec, progress=update, learner_path=learner_path)

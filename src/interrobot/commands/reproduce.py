@@ -16,6 +16,7 @@ from interrobot.commands._common import (
     format_seeds,
     prepare_out,
     seeds_type,
+    warm_up_learners,
     workers_type,
 )
 from interrobot.exceptions import InvalidParameterError
@@ -125,8 +126,11 @@ def run(args: argparse.Namespace) -> int:
         f"results in {args.out}; finished runs in {root} are reused"
     )
     store = Store(root)
-    n_computed = sum(not store.has(s) for s in specs)
+    to_compute = [s for s in specs if not store.has(s)]
+    n_computed = len(to_compute)
     start = time.perf_counter()
+    if args.dask is None:  # Dask workers may be other machines, with caches of their own
+        warm_up_learners(s.learner for s in to_compute)
     records = run_grid(root, specs, workers=args.workers, dask_address=args.dask)
     wall = time.perf_counter() - start
     report = write_report(
