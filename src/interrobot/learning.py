@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from interrobot.control import FeedForward, TrialLog, TrialMetrics, run_trial
-from interrobot.exceptions import InvalidParameterError, NotFittedError
+from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.trajectories import (
     JointTrajectory,
     babbling_waypoints,
@@ -180,6 +180,28 @@ class BabblingData:
     def full(self) -> np.ndarray:
         """Samples as x = (q, q̇, q̈, τ), shape (m, 4n): the domain of knowledge transfer."""
         return np.hstack([self.X, self.tau])
+
+    def first_lines(self, k: int, n_lines: int) -> BabblingData:
+        """The samples of the first ``k`` of the ``n_lines`` lines of every session: what the
+        robot collects if it tracks the session's planned trajectory and stops after ``k`` lines
+        (a sample depends on the motion up to the end of its control period only), taking
+        ``k / n_lines`` of the babbling time. Every session must hold ``n_lines`` lines of
+        equally many samples."""
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 1 <= k <= n_lines:
+            raise InvalidParameterError(
+                f"babbling lines must be an integer in [1, {n_lines}] (the lines per session), "
+                f"got {k!r}"
+            )
+        keep = np.zeros(len(self.X), dtype=bool)
+        for s in np.unique(self.session):
+            idx = np.flatnonzero(self.session == s)
+            if len(idx) % n_lines:
+                raise InvalidInputError(
+                    f"babbling session {s} has {len(idx)} samples, not {n_lines} lines of "
+                    "equally many"
+                )
+            keep[idx[: k * (len(idx) // n_lines)]] = True
+        return BabblingData(self.X[keep], self.tau[keep], self.x_ee[keep], self.session[keep])
 
     def save(self, path) -> None:
         from interrobot.storage import save_npz_atomic

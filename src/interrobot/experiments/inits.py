@@ -67,12 +67,28 @@ class TransferSettings:
         (:func:`interrobot.transfer.methods.pretrain_with_strength`).
     extra_sources: More source robots whose mapped experience joins the run's source's
         (multi-source transfer; a source equal to the target is skipped).
+    babble_lines: Fit the map on the correspondences of only the first ``babble_lines`` of the
+        babbling lines of each star (both robots' samples of those lines) and count only the
+        target's babbling time of those lines; None: all of them (the paper's).
     """
 
     map: str
     last: int | None = None
     strength: float = 1.0
     extra_sources: tuple[str, ...] = ()
+    babble_lines: int | None = None
+
+    def __post_init__(self) -> None:
+        from interrobot.exceptions import InvalidParameterError
+        from interrobot.experiments.store import BABBLE_LINES
+
+        k = self.babble_lines
+        if k is not None and (isinstance(k, bool) or not isinstance(k, int)
+                              or not 1 <= k <= BABBLE_LINES):  # fmt: skip
+            raise InvalidParameterError(
+                f"babble_lines must be an integer in [1, {BABBLE_LINES}] (the babbling lines "
+                f"per star), got {k!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -126,7 +142,7 @@ def _transfer(store: Store, spec: RunSpec, learner) -> Prepared:
         pretrain(learner, X, tau)  # the paper's: one pass, in order
     else:
         stats.update(pretrain_with_strength(learner, X, tau, strength))
-    return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
+    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
 def _transfer_init(name: str) -> Initialisation | None:
@@ -186,6 +202,16 @@ def source_scratch_of(spec: RunSpec, source: str) -> RunSpec:
     return scratch_spec(source, spec, max(spec.n_trials, spec.n_source_trials))
 
 
+def correspondence_babbling(store: Store, spec: RunSpec, robot: str):
+    """The babbling of ``robot`` (the run's target or a source) whose samples are the run's
+    correspondences: every line of each star, or the first ``babble_lines`` of them."""
+    from interrobot.experiments.store import BABBLE_LINES
+
+    data = store.babbling(robot, spec.seed, spec.planar)
+    k = INITS.get(spec.init).settings().babble_lines
+    return data if k is None else data.first_lines(k, BABBLE_LINES)
+
+
 def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.ndarray, dict]:
     """The sources' scratch experience mapped into the target's domain, and the maps' stats.
 
@@ -232,8 +258,8 @@ def _mapped_experience(store: Store, spec: RunSpec, source: str):
     first = 0 if settings.last is None else max(0, spec.n_source_trials - settings.last)
     rows = slice(per_trial * first, per_trial * spec.n_source_trials)
     experience = np.hstack([Xs_exp[rows], tau_s[rows]])
-    bs = store.babbling(source, spec.seed, spec.planar)
-    bt = store.babbling(spec.target, spec.seed, spec.planar)
+    bs = correspondence_babbling(store, spec, source)
+    bt = correspondence_babbling(store, spec, spec.target)
     Xs, Xt = bs.full(), bt.full()
     heldout = heldout_map_error(spec, Xs, Xt, bt.session)
     fmap = make_map(spec).fit(Xs, Xt)
@@ -253,11 +279,18 @@ def _mapped_experience(store: Store, spec: RunSpec, source: str):
 
 def heldout_split(session: np.ndarray) -> np.ndarray:
     """Held-out correspondences: the last sixth of each babbling session (two of its twelve
-    lines); True marks a held-out row."""
+    lines; of ``k`` lines, the last ``k / 6`` of them, rounded up to whole samples); True marks
+    a held-out row. Every session needs at least 2 rows, so that some are left to fit on."""
+    from interrobot.exceptions import InvalidInputError
+
     test = np.zeros(len(session), dtype=bool)
     for s in np.unique(session):
         idx = np.flatnonzero(session == s)
-        test[idx[-len(idx) // 6 :]] = True
+        if len(idx) < 2:
+            raise InvalidInputError(
+                f"babbling session {s} has {len(idx)} sample(s): too few to hold some out"
+            )
+        test[idx[-len(idx) // 6 :]] = True  # (-n) // 6 = -ceil(n / 6)
     return test
 
 
@@ -295,6 +328,19 @@ _method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discount
         map="pa", strength=0.3)  # fmt: skip
 _method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",
         map="ridge", extra_sources=("arm3",))  # fmt: skip
+
+
+# Fewer babbling lines (issue 15: the pincher's 14.4 s of babbling exceeds half of scratch's
+# time): the chosen method's map fitted on the correspondences of the first k lines of each star,
+# only their babbling time counted. Candidates of E6-select-babble (seeds 0-4).
+for _k in (6, 3, 1):
+    _method(f"transfer-ridge-s0.3-b{_k}", f"ridge, strength 0.3, {_k} lines",
+            f"ridge map, prior discounted to 0.3, {_k} babbling line(s) per star",
+            map="ridge", strength=0.3, babble_lines=_k)  # fmt: skip
+del _k
+_method("transfer-pa-s0.3-b3", "PA, strength 0.3, 3 lines",
+        "the paper's map, prior discounted to 0.3, 3 babbling lines per star",
+        map="pa", strength=0.3, babble_lines=3)  # fmt: skip
 
 
 # Beside E6's candidates: the paper's map with the source's last 5 trials (issue 15's table).
@@ -343,7 +389,7 @@ def _ablate_true_torques(store: Store, spec: RunSpec, learner) -> Prepared:
     true = true_torques(robot, X)
     stats["ablation_replaced_nmse"] = _change(true, tau)  # the mapped labels' error
     pretrain(learner, X, true)
-    return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
+    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
 def _ablate_derived_velocities(store: Store, spec: RunSpec, learner) -> Prepared:
@@ -355,7 +401,7 @@ def _ablate_derived_velocities(store: Store, spec: RunSpec, learner) -> Prepared
     stats["ablation_replaced_nmse"] = _change(X_new[:, n:], X[keep, n:])  # mapped q̇, q̈'s error
     stats["n_transferred"] = int(len(X_new))
     pretrain(learner, X_new, tau_new)
-    return Prepared(learner, store.babbling(spec.target, spec.seed, spec.planar).duration, stats)
+    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
 def _ablation(name: str, prepare, label: str, description: str) -> None:

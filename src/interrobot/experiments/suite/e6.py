@@ -308,6 +308,13 @@ _add("E6-select", "choosing the transfer method beyond the paper (seeds 0-4 only
      (*CANDIDATES, "transfer-ridge-multi"), 16, GOAL_CLAIM)  # fmt: skip
 #: Chosen on seeds 0-4 by scripts/select_transfer.py (E6-select); reported on seeds 5-9.
 CHOSEN = ("transfer-ridge-s0.3",)
+#: Round 2 (issue 15, fewer babbling lines): the chosen method with its map fitted on the first
+#: k babbling lines of each star, beside it with all 12; the same rule, seeds 0-4 only
+#: (``scripts/select_transfer.py STORE --experiment E6-select-babble``).
+BABBLE_CANDIDATES = ("transfer-ridge-s0.3-b6", "transfer-ridge-s0.3-b3", "transfer-ridge-s0.3-b1",
+                     "transfer-pa-s0.3-b3")  # fmt: skip
+_add("E6-select-babble", "choosing how many babbling lines transfer needs (seeds 0-4 only)",
+     E1_PAIRS, (*CHOSEN, *BABBLE_CANDIDATES), 16, GOAL_CLAIM)  # fmt: skip
 _add("E6", "the chosen transfer method against the paper's, youbot <-> pincher, d = 16",
      E1_PAIRS, CHOSEN, 16, GOAL_CLAIM)  # fmt: skip
 _add("E6b", "transfer methods beyond the paper, youbot <-> arm3, d = 7",
