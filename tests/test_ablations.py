@@ -100,7 +100,7 @@ def test_ablations_are_diagnostics_in_e6_ablate_only():
     for name in ABLATIONS:
         entry = INITS.get(name)
         assert entry.diagnostic and entry.needs_source and entry.settings().map == "pa"
-    for name in ("E6-select", "E6", "E6b"):  # the methods' experiments hold no diagnostic
+    for name in ("E6-select", "E6-select-babble", "E6", "E6b"):  # no diagnostic in methods'
         assert not any(INITS.get(i).diagnostic for i in EXPERIMENTS.get(name).inits)
     from interrobot.experiments.suite import e6
 
