@@ -150,7 +150,8 @@ def test_a_one_line_run_fits_and_scores_its_map(store):
 
 @pytest.mark.parametrize("k", [0, -1, BABBLE_LINES + 1, 2.5, True, "3"])
 def test_impossible_k_is_one_clear_error(k):
-    with pytest.raises(InvalidParameterError, match=r"babble_lines must be an integer in \[1, 12\]"):
+    with pytest.raises(InvalidParameterError,
+                       match=r"babble_lines must be an integer in \[1, 12\]"):
         TransferSettings(map="ridge", babble_lines=k)
 
 
@@ -176,3 +177,29 @@ def test_candidates_are_registered_methods_of_the_selection_experiment():
         assert entry.settings().babble_lines in (1, 3, 6)
         assert entry.settings().strength == 0.3
     assert INITS.get("transfer-ridge-s0.3").settings().babble_lines is None
+
+
+def test_e6_diagnosis_scores_the_map_on_the_lines_the_method_uses(store):
+    from interrobot.experiments.groups import group_records
+    from interrobot.experiments.inits import heldout_map_error
+    from interrobot.experiments.registry import Experiment
+    from interrobot.experiments.report import ReportContext
+    from interrobot.experiments.suite.e6 import diagnosis
+
+    exp = Experiment(name="T", title="t", pairs=(("youbot", "planar2"),), stars=("1",),
+                     inits=("scratch", "transfer-ridge-s0.3", "transfer-ridge-s0.3-b3"),
+                     latent_dims=(5,), planar=True)  # fmt: skip
+    rec = {"spec": {"target": "planar2", "star": "1", "init": "transfer-ridge-s0.3-b3",
+                    "seed": 0, "source": "youbot", "latent_dim": 5, "planar": True},
+           "trials": [{"ee_rms": 1e-3}] * 5, "trial_length": 7.0, "babbling_time": 3.6,
+           "n_receptive_fields": [10, 20]}  # fmt: skip
+    rows, md = diagnosis(ReportContext(store, group_records([rec]), "."), exp)
+    by_lines = {r["babble_lines"]: r for r in rows}
+    assert set(by_lines) == {3, BABBLE_LINES} and all(r["map"] == "ridge" for r in rows)
+    for k, init in ((3, "transfer-ridge-s0.3-b3"), (BABBLE_LINES, "transfer-ridge-s0.3")):
+        spec = _spec(init)
+        bs, bt = (correspondence_babbling(store, spec, r) for r in ("youbot", "planar2"))
+        expected = heldout_map_error(spec, bs.full(), bt.full(), bt.session)
+        assert by_lines[k]["all"] == pytest.approx(expected)
+    assert by_lines[3]["all"] != pytest.approx(by_lines[BABBLE_LINES]["all"])
+    assert any(line.startswith("| planar2 ← youbot | ridge | 3 |") for line in md)

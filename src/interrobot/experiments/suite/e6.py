@@ -165,29 +165,36 @@ def figures(groups, exp: Experiment, out: str) -> list[str]:
 
 def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
     """Why transfer helps or not: each map's held-out correspondence error by variable group
-    (q, q̇, q̈, τ; mean over the seeds of the grid), and how many receptive fields the learner
-    ends with after each initialisation against scratch (trial 30, mean over outputs)."""
+    (q, q̇, q̈, τ; mean over the seeds of the grid), fitted on the babbling lines its
+    initialisations use (all, or the first k of each star), and how many receptive fields the
+    learner ends with after each initialisation against scratch (trial 30, mean over outputs)."""
     from interrobot.diagnostics import heldout_group_nmse
+    from interrobot.experiments.store import BABBLE_LINES
     from interrobot.transfer import MAPS
 
-    maps = sorted({INITS.get(i).settings().map for i in exp.inits if INITS.get(i).needs_source})
+    settings = [INITS.get(i).settings() for i in exp.inits if INITS.get(i).needs_source]
+    maps = sorted({(t.map, t.babble_lines or BABBLE_LINES) for t in settings})
     rows = []
-    md = ["| target ← source | map | q | q̇ | q̈ | τ | all |", "|---|---|---|---|---|---|---|"]
+    md = ["| target ← source | map | babbling lines per star | q | q̇ | q̈ | τ | all |",
+          "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for source, target in exp.pairs:
         seeds = sorted({r["spec"]["seed"] for g in ctx.groups.values() if g.target == target
                         and g.init != "scratch" for r in g.records})  # fmt: skip
         if not seeds:  # a partial grid (--quick, an interrupted run) has no runs of this pair
             continue
-        for name in maps:
+        for name, lines in maps:
             errs = []
             for seed in seeds:
                 bs = ctx.store.babbling(source, seed, exp.planar)
                 bt = ctx.store.babbling(target, seed, exp.planar)
+                if lines < BABBLE_LINES:
+                    bs, bt = (b.first_lines(lines, BABBLE_LINES) for b in (bs, bt))
                 fmap = MAPS.get(name).factory(exp.latent_dims[0], seed)
                 errs.append(heldout_group_nmse(fmap, bs.full(), bt.full(), bt.session))
             mean = {k: float(np.mean([e[k] for e in errs])) for k in errs[0]}
-            rows.append({"target": target, "source": source, "map": name, **mean})
-            md.append(f"| {target} ← {source} | {name} | " + " | ".join(
+            rows.append({"target": target, "source": source, "map": name,
+                         "babble_lines": lines, **mean})  # fmt: skip
+            md.append(f"| {target} ← {source} | {name} | {lines} | " + " | ".join(
                 f"{mean[k]:.3f}" for k in ("q", "qd", "qdd", "tau", "all")) + " |")  # fmt: skip
     md += ["", "| target | init | receptive fields per output, trial 30 (mean over seeds) |",
            "|---|---|---|"]  # fmt: skip
