@@ -322,8 +322,10 @@ BABBLE_CANDIDATES = ("transfer-ridge-s0.3-b6", "transfer-ridge-s0.3-b3", "transf
                      "transfer-pa-s0.3-b3")  # fmt: skip
 _add("E6-select-babble", "choosing how many babbling lines transfer needs (seeds 0-4 only)",
      E1_PAIRS, (*CHOSEN, *BABBLE_CANDIDATES), 16, GOAL_CLAIM)  # fmt: skip
-_add("E6", "the chosen transfer method against the paper's, youbot <-> pincher, d = 16",
-     E1_PAIRS, CHOSEN, 16, GOAL_CLAIM)  # fmt: skip
+#: Chosen on seeds 0-4 by the same rule among them (E6-select-babble); reported by E6.
+BABBLE_CHOSEN = ("transfer-ridge-s0.3-b1",)
+_add("E6", "the chosen transfer methods against the paper's, youbot <-> pincher, d = 16",
+     E1_PAIRS, (*CHOSEN, *BABBLE_CHOSEN), 16, GOAL_CLAIM)  # fmt: skip
 _add("E6b", "transfer methods beyond the paper, youbot <-> arm3, d = 7",
      (("arm3", "youbot"), ("youbot", "arm3")), CHOSEN, 7,
      "beyond the paper: the same methods between more different arms")  # fmt: skip
