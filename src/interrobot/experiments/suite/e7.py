@@ -413,3 +413,49 @@ EXPERIMENTS.add(
         learners=SELECT_LEARNERS,
     ),
 )
+
+#: Issue 12's diagnosis of pre-training (docs/protocol.md, "GP learners after pre-training"):
+#: the current defaults, spelt out (E7-select's records carry these names) ...
+PRETRAIN_DEFAULTS = ("issgpr:n_features=200", "lgp:max_local=300,w_gen=0.9")
+#: ... and the candidates, declared before their runs. ``optimize=False``: the pre-training
+#: batch is learned with the from-scratch hyper-parameters (no likelihood fit);
+#: ``keep_first_batch=False`` (LGP): the batch fits the hyper-parameters but no local model
+#: keeps its samples. Both off would be the scratch run.
+PRETRAIN_LEARNERS = (
+    "issgpr:n_features=200,optimize=False",
+    "lgp:max_local=300,optimize=False,w_gen=0.9",
+    "lgp:keep_first_batch=False,max_local=300,w_gen=0.9",
+)
+
+
+def pretrain_choice(table: dict, seeds: tuple[int, ...] = (0, 1, 2, 3, 4)) -> dict:
+    """The rule of docs/protocol.md ("GP learners after pre-training") on E7-select's cells.
+
+    Args:
+        table: (learner, target, star, init) -> {seed: (n_trials,) errors}.
+        seeds: The selection seeds a pre-trained cell must have, every one.
+
+    Returns:
+        family -> (chosen learner or None, {candidate: score [the table's units]}): per family
+        (the name before ``:``), among ``PRETRAIN_DEFAULTS`` and ``PRETRAIN_LEARNERS``, the
+        smallest mean over the pre-trained cells (every init but scratch, each target and star)
+        of the seeds' mean summed error; a candidate missing a cell or a seed scores inf; a tie
+        keeps the default.
+    """
+    cells = sorted({(t, s, i) for (_, t, s, i) in table if i != "scratch"})
+    out = {}
+    for family in dict.fromkeys(c.split(":")[0] for c in PRETRAIN_DEFAULTS):
+        names = [c for c in PRETRAIN_DEFAULTS + PRETRAIN_LEARNERS if c.split(":")[0] == family]
+        scores = {}
+        for name in names:
+            runs = [table.get((name, *c), {}) for c in cells]
+            ok = cells and all(set(seeds) <= set(r) for r in runs)
+            scores[name] = (
+                float(np.mean([np.mean([np.sum(r[k]) for k in seeds]) for r in runs]))
+                if ok
+                else float("inf")
+            )
+        # min() keeps the first of equal scores: the default is listed first.
+        best = min(names, key=lambda n: scores[n])
+        out[family] = (best if np.isfinite(scores[best]) else None, scores)
+    return out

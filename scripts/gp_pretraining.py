@@ -1,0 +1,88 @@
+"""Issue 12: why pre-training hurts the GP learners — the diagnosis grids and their tables.
+
+    python scripts/gp_pretraining.py select STORE [--learners ...] [--run]
+    python scripts/gp_pretraining.py report STORE [--learners ...] [--inits ...] [--run]
+
+``select`` is E7-select's grid (arm3 <- youbot, d = 7, both stars, scratch and transfer-pa,
+seeds 0-4) for the candidates of docs/protocol.md ("GP learners after pre-training"); it prints
+each cell and applies the rule declared there. ``report`` is E7's grid (youbot <-> pincher,
+d = 16, seeds 5-9) for the given learners and pre-trained initialisations, never used for
+choosing. With ``--run`` the missing runs are made first (one worker), else only the finished
+ones are read. The grids are E7-select's and E7's own ``Experiment.runs``, with the learners
+(and for ``report`` the initialisations) replaced.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+import numpy as np
+
+from interrobot.experiments.registry import EXPERIMENTS
+from interrobot.experiments.runner import run_grid
+from interrobot.experiments.store import Store
+from interrobot.experiments.suite.e7 import PRETRAIN_DEFAULTS, PRETRAIN_LEARNERS, pretrain_choice
+
+SELECT_SEEDS = (0, 1, 2, 3, 4)
+REPORT_SEEDS = (5, 6, 7, 8, 9)
+
+
+def grid(phase: str, learners: tuple[str, ...], inits: tuple[str, ...] | None):
+    """The phase's specs: E7-select's or E7's experiment with these learners (and inits)."""
+    exp = EXPERIMENTS.get("E7-select" if phase == "select" else "E7")
+    exp = dataclasses.replace(exp, learners=learners, **({"inits": inits} if inits else {}))
+    return exp.runs(SELECT_SEEDS if phase == "select" else REPORT_SEEDS)
+
+
+def cells(store: Store, specs) -> dict:
+    """(learner, target, star, init) -> {seed: errors [mm] of the 30 trials}, finished runs."""
+    out: dict = {}
+    for s in specs:
+        if s.init == "scratch" and s.target not in {t.target for t in specs if t.init != s.init}:
+            continue  # a source's scratch run: not a cell of the table
+        if store.has(s):
+            e = np.array([t["ee_rms"] for t in store.load(s)["trials"]]) * 1e3
+            out.setdefault((s.learner, s.target, s.star, s.init), {})[s.seed] = e
+    return out
+
+
+def print_table(table: dict) -> None:
+    print("| learner | target | star | init | seeds | trial 1 [mm] | trial 30 [mm] | "
+          "summed [mm] | summed per seed |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (learner, target, star, init), runs in sorted(table.items()):
+        E = np.array([runs[k] for k in sorted(runs)])
+        per = " ".join(f"{v:.0f}" for v in E.sum(axis=1))
+        print(f"| `{learner}` | {target} | {star} | {init} | "
+              f"{','.join(map(str, sorted(runs)))} | {E[:, 0].mean():.2f} | "
+              f"{E[:, -1].mean():.2f} | {E.sum(axis=1).mean():.1f} | {per} |")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("phase", choices=("select", "report"))
+    parser.add_argument("store")
+    parser.add_argument("--learners", nargs="+", default=None,
+                        help="learners or variants (default: the declared candidates)")  # fmt: skip
+    parser.add_argument("--inits", nargs="+", default=None,
+                        help="initialisations (report; default: E7's)")  # fmt: skip
+    parser.add_argument("--run", action="store_true", help="make the missing runs first")
+    args = parser.parse_args()
+    learners = tuple(args.learners or PRETRAIN_DEFAULTS + PRETRAIN_LEARNERS)
+    inits = tuple(args.inits) if args.inits else None
+    if args.phase == "select" and inits:
+        parser.error("--inits is for report; select runs E7-select's initialisations")
+    specs = grid(args.phase, learners, inits)
+    if args.run:
+        run_grid(args.store, specs, workers=1, progress=False)
+    table = cells(Store(args.store), specs)
+    print_table(table)
+    if args.phase == "select":
+        for family, (best, scores) in pretrain_choice(table).items():
+            shown = ", ".join(f"{k}: {v:.1f}" for k, v in scores.items())
+            print(f"{family}: mean summed error over the pre-trained cells: {shown} -> {best}")
+
+
+if __name__ == "__main__":
+    main()
