@@ -167,3 +167,42 @@ def test_e7_report_tables_and_figure(tmp_path):
     assert os.path.exists(tmp_path / "E7_learning.png")
     assert os.path.exists(tmp_path / "E7_learners.csv")
     assert any("E7_learning.png" in line for line in lines)
+
+
+def test_pretraining_candidates_are_valid_explicit_variants_of_the_current_defaults():
+    from interrobot.experiments.suite.e7 import PRETRAIN_DEFAULTS, PRETRAIN_LEARNERS
+    from interrobot.learners import LEARNERS
+    from interrobot.learners.base import canonical_learner
+
+    for name in PRETRAIN_DEFAULTS + PRETRAIN_LEARNERS:
+        assert canonical_learner(name) == name  # the spelling of their run keys
+        LEARNERS.get(name)  # a bad setting is refused when the name is parsed
+    with pytest.raises(Exception, match="keep_first_batch"):
+        LEARNERS.get("lgp:keep_first_batch=maybe").factory  # noqa: B018
+
+
+def test_pretrain_choice_reads_the_pretrained_cells_and_keeps_the_default_on_a_tie():
+    from interrobot.experiments.suite.e7 import (
+        PRETRAIN_DEFAULTS,
+        PRETRAIN_LEARNERS,
+        pretrain_choice,
+    )
+
+    seeds = (0, 1, 2, 3, 4)
+    level = {PRETRAIN_DEFAULTS[0]: 2.0, PRETRAIN_LEARNERS[0]: 1.0,  # I-SSGPR: the variant
+             PRETRAIN_DEFAULTS[1]: 1.0, PRETRAIN_LEARNERS[1]: 1.0,  # LGP: a tie ...
+             PRETRAIN_LEARNERS[2]: 3.0}  # fmt: skip
+    table = {}
+    for name, v in level.items():
+        for star in ("1", "2"):
+            table[(name, "arm3", star, "transfer-pa")] = {k: np.full(30, v) for k in seeds}
+            # scratch cells do not count, however large
+            table[(name, "arm3", star, "scratch")] = {0: np.full(30, 100.0 if v == 1 else 0)}
+    out = pretrain_choice(table)
+    assert out["issgpr"][0] == PRETRAIN_LEARNERS[0]
+    assert out["issgpr"][1][PRETRAIN_DEFAULTS[0]] == pytest.approx(60.0)
+    assert out["lgp"][0] == PRETRAIN_DEFAULTS[1]  # ... keeps the default
+    del table[(PRETRAIN_LEARNERS[0], "arm3", "2", "transfer-pa")][3]  # a seed missing
+    out = pretrain_choice(table)
+    assert out["issgpr"][0] == PRETRAIN_DEFAULTS[0]
+    assert out["issgpr"][1][PRETRAIN_LEARNERS[0]] == float("inf")

@@ -55,7 +55,8 @@ def test_one_spelling_one_run_key_of_file_name_characters():
     ("name", "message"),
     [
         ("nope:a=1", "unknown learner 'nope'; valid learners are: lwpr, issgpr, rff, lgp"),
-        ("lgp:a=1", "learner 'lgp:a=1': lgp has no setting 'a'; its settings are: length_scale"),
+        ("lgp:a=1", "learner 'lgp:a=1': lgp has no setting 'a'; its settings are: "
+                    "keep_first_batch, length_scale"),  # fmt: skip
         ("lgp:w_gen", "learner 'lgp:w_gen': expected NAME:param=value[,param=value...], got "
                       "'w_gen'"),  # fmt: skip
         ("lgp:w_gen=", "learner 'lgp:w_gen=': expected NAME:param=value[,param=value...], got "

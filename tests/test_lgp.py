@@ -90,3 +90,72 @@ def test_bad_input_and_parameters():
         model.update_one(np.array([np.inf, 0.0]), np.zeros(1))
     with pytest.raises(InvalidInputError, match="X has 3 features"):
         model.predict(np.zeros((1, 3)))
+
+
+def _pretraining_and_online(seed=4):
+    """A pre-training batch (≥ n_opt_min = 100) in one corner and online samples elsewhere."""
+    X0, y0 = _data(150, seed)
+    X0 = 0.3 * X0 + 0.6
+    y0 = np.column_stack([np.sin(2 * X0[:, 0]) + X0[:, 1], np.cos(X0[:, 1])])
+    y0 = y0 + 0.05 * np.random.default_rng(seed).standard_normal(y0.shape)  # a fitted noise
+    X1, y1 = _data(40, seed + 1)
+    return X0, y0, X1, y1
+
+
+def test_keep_first_batch_false_takes_only_the_kernel_from_a_pretraining_batch():
+    X0, y0, X1, y1 = _pretraining_and_online()
+    kept = LocalGPR(w_gen=1e-12, max_local=200).fit(X0, y0)
+    model = LocalGPR(w_gen=1e-12, max_local=200, keep_first_batch=False).fit(X0, y0)
+    # The same likelihood fit and output scaling as when the batch is kept ...
+    assert model.optimized_ and kept.optimized_
+    for name in ("length_scale_", "y_mean_", "y_scale_"):
+        np.testing.assert_array_equal(getattr(model, name), getattr(kept, name))
+    assert (model.signal_var_, model.noise_var_) == (kept.signal_var_, kept.noise_var_)
+    # ... but no local model: it predicts the batch's mean, and has learned no sample.
+    assert kept.n_models_ == 1 and model.n_models_ == 0 and model.n_samples_seen_ == 0
+    Xt = np.random.default_rng(7).uniform(-1, 1, size=(5, 2))
+    np.testing.assert_allclose(model.predict(Xt), np.tile(model.y_mean_, (5, 1)), atol=1e-12)
+    # Online: one model of exactly the online samples, the exact GP with the fitted kernel.
+    for x, t in zip(X1, y1, strict=True):
+        model.update_one(x, t)
+    assert model.n_models_ == 1 and model.n_samples_seen_ == len(X1)
+    ell, sf2, sn2 = model.length_scale_, model.signal_var_, model.noise_var_
+    np.testing.assert_allclose(model.local_models()[0]["U"], X1 / ell, rtol=1e-15)
+    Yn = (y1 - model.y_mean_) / model.y_scale_
+    mean, var = _gp(X1 / ell, Yn, Xt / ell, sf2, sn2)
+    pm, ps = model.predict(Xt, return_std=True)
+    np.testing.assert_allclose(pm, model.y_mean_ + model.y_scale_ * mean, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ps**2, var[:, None] * model.y_scale_**2, rtol=1e-9)
+
+
+def test_keep_first_batch_false_changes_nothing_from_scratch():
+    X, y = _data(120)
+    a = LocalGPR(w_gen=0.5, max_local=30)
+    b = LocalGPR(w_gen=0.5, max_local=30, keep_first_batch=False)
+    for x, t in zip(X, y, strict=True):  # learning from scratch: one sample at a time
+        a.update_one(x, t)
+        b.update_one(x, t)
+    np.testing.assert_array_equal(b.predict(X, True)[1], a.predict(X, True)[1])
+    np.testing.assert_array_equal(b.predict(X), a.predict(X))
+    small = LocalGPR(keep_first_batch=False).fit(X[:99], y[:99])  # below n_opt_min: learned
+    assert not small.optimized_ and small.n_samples_seen_ == 99 and small.n_models_ >= 1
+
+
+def test_keep_first_batch_save_load_round_trip(tmp_path):
+    X0, y0, X1, y1 = _pretraining_and_online()
+    model = LocalGPR(w_gen=0.5, max_local=20, keep_first_batch=False).fit(X0, y0)
+    model.save(tmp_path / "empty.npz")  # no local model yet
+    back = LocalGPR.load(tmp_path / "empty.npz")
+    assert back.keep_first_batch is False and back.n_models_ == 0
+    np.testing.assert_array_equal(back.predict(X1), model.predict(X1))
+    back.partial_fit(X1, y1)
+    model.partial_fit(X1, y1)
+    np.testing.assert_array_equal(back.predict(X1, True)[1], model.predict(X1, True)[1])
+    model.save(tmp_path / "m.npz")
+    np.testing.assert_array_equal(LocalGPR.load(tmp_path / "m.npz").predict(X0), model.predict(X0))
+
+
+def test_keep_first_batch_must_be_a_boolean():
+    with pytest.raises(InvalidParameterError, match="keep_first_batch") as info:
+        LocalGPR(keep_first_batch="no").fit(np.zeros((2, 2)), np.zeros(2))
+    assert "\n" not in str(info.value)

@@ -18,7 +18,10 @@ variance is blended with the same weights (the paper gives the mean only), plus 
 
 The hyper-parameters are chosen as for :class:`interrobot.learners.rff.ISSGPR`: by maximising
 an exact GP's marginal likelihood on the first batch of ≥ ``n_opt_min`` samples, else the given
-values (from scratch). All outputs share the models and the kernel; outputs are standardised
+values (from scratch). With ``keep_first_batch=False`` such a first batch (pre-training data:
+babbling or transferred samples) only sets the kernel and the output scaling; no local model
+keeps its samples, so the models are built from the online data alone (issue 12's diagnosis,
+docs/learners.md). All outputs share the models and the kernel; outputs are standardised
 with the first batch's mean and std, or scaled by ``norm_out`` from scratch. The sequential
 updates and the single-sample prediction run in numba kernels. The file format of
 :meth:`LocalGPR.save` is in ``docs/learners.md``.
@@ -238,6 +241,10 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         norm_in: Input scale(s): the kernel sees x / norm_in; scalar or (n_features_in,).
         norm_out: Output scale(s) when the hyper-parameters are not optimised (from scratch).
         random_state: Seed of the likelihood's subset.
+        keep_first_batch: False: a first batch of at least ``n_opt_min`` samples sets the
+            kernel (optimised if ``optimize``) and the output scaling only; no local model keeps
+            its samples (they are not counted in ``n_samples_seen_``). A smaller first batch
+            (learning from scratch) is learned either way.
 
     Attributes:
         n_features_in_, n_outputs_: Numbers of inputs and outputs.
@@ -261,6 +268,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         "norm_in": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "random_state": [Interval(Integral, 0, None, closed="left"), None],
+        "keep_first_batch": ["boolean"],
     }
 
     def __init__(
@@ -278,6 +286,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         random_state: int | None = 0,
+        keep_first_batch: bool = True,
     ) -> None:
         self.length_scale = length_scale
         self.signal_var = signal_var
@@ -292,6 +301,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.norm_in = norm_in
         self.norm_out = norm_out
         self.random_state = random_state
+        self.keep_first_batch = keep_first_batch
 
     # ------------------------------------------------------------------ training
 
@@ -311,7 +321,8 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     def partial_fit(self, X: Any, y: Any) -> LocalGPR:
         """Learn a batch of samples, in order: X (n, n_features_in), y (n,) or (n, n_outputs).
 
-        The first call sets the kernel (optimised on a batch of at least ``n_opt_min`` samples).
+        The first call sets the kernel (optimised on a batch of at least ``n_opt_min`` samples);
+        with ``keep_first_batch=False`` such a batch is learned no further.
         """
         first = not hasattr(self, "n_features_in_")
         if first:
@@ -320,6 +331,8 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         Y2 = np.ascontiguousarray(y.reshape(len(X2), -1))
         if first:
             self._initialize(X2, Y2, y.ndim == 1)
+            if not self.keep_first_batch and len(X2) >= self.n_opt_min:
+                return self  # pre-training data: the kernel only, no local models
         elif Y2.shape[1] != self.n_outputs_:
             raise InvalidInputError(
                 f"y has {Y2.shape[1]} outputs but the model was fitted with {self.n_outputs_}"
