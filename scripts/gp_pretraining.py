@@ -75,7 +75,8 @@ def main() -> None:
         parser.error("--inits is for report; select runs E7-select's initialisations")
     specs = grid(args.phase, learners, inits)
     if args.run:
-        run_grid(args.store, specs, workers=1, progress=False)
+        # Seed by seed: a run stopped early has every cell at fewer seeds, not some cells at all.
+        run_grid(args.store, sorted(specs, key=lambda s: s.seed), workers=1, progress=False)
     table = cells(Store(args.store), specs)
     print_table(table)
     if args.phase == "select":
