@@ -208,7 +208,8 @@ NUMBERS = [
     ([*TRANSFER, "--source-trials", "0"], _usage("transfer", "argument --source-trials: the "
      "number of source trials must be in [1, 10000], got 0")),
     (["learn", "planar2", "--learner", "lgp:foo=1"], _usage("learn", "argument --learner: "
-     "learner 'lgp:foo=1': lgp has no setting 'foo'; its settings are: length_scale, max_local, "
+     "learner 'lgp:foo=1': lgp has no setting 'foo'; its settings are: keep_first_batch, "
+     "length_scale, max_local, "
      "min_length_scale, n_opt_max, n_opt_min, n_predict, noise_var, norm_in, norm_out, optimize, "
      "random_state, signal_var, w_gen")),
     (["learn", "planar2", "--learner", "lgp:w_gen=2"], _usage("learn", "argument --learner: The "
