@@ -1,7 +1,8 @@
 """Issue 12: why pre-training hurts the GP learners — the diagnosis grids and their tables.
 
     python scripts/gp_pretraining.py select STORE [--learners ...] [--run]
-    python scripts/gp_pretraining.py report STORE [--learners ...] [--inits ...] [--run]
+    python scripts/gp_pretraining.py report STORE [--learners ...] [--inits ...] [--targets ...]
+        [--run]
 
 ``select`` is E7-select's grid (arm3 <- youbot, d = 7, both stars, scratch and transfer-pa,
 seeds 0-4) for the candidates of docs/protocol.md ("GP learners after pre-training"); it prints
@@ -67,6 +68,8 @@ def main() -> None:
                         help="learners or variants (default: the declared candidates)")  # fmt: skip
     parser.add_argument("--inits", nargs="+", default=None,
                         help="initialisations (report; default: E7's)")  # fmt: skip
+    parser.add_argument("--targets", nargs="+", default=None,
+                        help="only these targets' cells")  # fmt: skip
     parser.add_argument("--run", action="store_true", help="make the missing runs first")
     args = parser.parse_args()
     learners = tuple(args.learners or PRETRAIN_DEFAULTS + PRETRAIN_LEARNERS)
@@ -74,6 +77,8 @@ def main() -> None:
     if args.phase == "select" and inits:
         parser.error("--inits is for report; select runs E7-select's initialisations")
     specs = grid(args.phase, learners, inits)
+    if args.targets:
+        specs = [s for s in specs if s.target in args.targets]
     if args.run:
         # Seed by seed: a run stopped early has every cell at fewer seeds, not some cells at all.
         run_grid(args.store, sorted(specs, key=lambda s: s.seed), workers=1, progress=False)
