@@ -246,3 +246,20 @@ def test_learner_settings_compare_as_stored_floats_to_round_off():
     assert not _same({"a": [1.0, 2.0]}, {"a": [1.0, 2.0, 3.0]})
     assert not _same({"a": 1.0}, {"a": 1.0, "b": None})
     assert not _same({"a": True}, {"a": 1})
+
+
+def test_a_setting_added_since_the_run_counts_at_its_default(copy, clean):
+    """A record made before a learner gained a setting does not name it: it is reused while this
+    version leaves that setting at the class default, and refused once it does not."""
+    from interrobot.exceptions import StaleRunError
+    from interrobot.learners.lwpr import LWPR
+
+    path = copy.result_path(RANDOM)
+    params = read_record(path)["learner"]["params"]
+    at_default = next(k for k, v in sorted(params.items()) if v == LWPR().get_params()[k])
+    _edit_record(path, lambda r: r["learner"]["params"].pop(at_default))
+    assert copy.has(RANDOM)
+    moved = next(k for k in ("norm_in", "init_D") if params[k] != LWPR().get_params()[k])
+    _edit_record(path, lambda r: r["learner"]["params"].pop(moved))
+    with pytest.raises(StaleRunError, match=f"{moved} "):
+        copy.has(RANDOM)

@@ -139,13 +139,18 @@ def scratch_spec(robot: str, like: RunSpec, n_trials: int | None = None) -> RunS
 def _learner_params_json(target: str, star: str, planar: bool, learner: str) -> str:
     robot = load_robot(target)
     traj = star_trajectory(robot, target, star_key(target, star, planar))
-    return json_text(make_learner(target, traj, learner).get_params())
+    model = make_learner(target, traj, learner)
+    return json_text([model.get_params(), type(model)().get_params()])
 
 
-def expected_learner_params(spec: RunSpec) -> dict:
+def expected_learner_params(spec: RunSpec) -> tuple[dict, dict]:
     """The settings (``get_params()``, as a record stores them) of the learner this version
-    builds for the run: what a stored run's ``learner.params`` must equal to be reused."""
-    return json.loads(_learner_params_json(spec.target, spec.star, spec.planar, spec.learner))
+    builds for the run — what a stored run's ``learner.params`` must equal to be reused — and
+    its class's defaults (a setting added after a run was made is at its default there)."""
+    params, defaults = json.loads(
+        _learner_params_json(spec.target, spec.star, spec.planar, spec.learner)
+    )
+    return params, defaults
 
 
 def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:

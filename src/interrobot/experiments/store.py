@@ -259,13 +259,16 @@ def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
 def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
     """The run's learner had the settings this version gives its key. The key names the learner
     (or variant), not its defaults: a run made before a default changed would otherwise be
-    reused as if it were the new one. Records older than the ``learner`` entry are not checked."""
+    reused as if it were the new one. A setting the record does not name was added since; it
+    matches if this version leaves it at its default (which keeps the earlier behaviour).
+    Records older than the ``learner`` entry are not checked."""
     from interrobot.experiments.runs import expected_learner_params
 
     stored = rec.get("learner", {}).get("params") if isinstance(rec.get("learner"), dict) else None
     if stored is None:
         return
-    expected = expected_learner_params(spec)
+    expected, defaults = expected_learner_params(spec)
+    stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
     names = sorted(set(stored) | set(expected))
     changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
     if changed:
