@@ -100,6 +100,7 @@ def test_signal_ends_grid_and_rerun_matches(tmp_path, reference, mode, sig):
             time.sleep(0.1)
         family = psutil.Process(child.pid).children(recursive=True)
         assert family, "the grid should run on worker processes"
+        done_at_signal = len(_finished(root))  # one or both workers may be done
         sent = time.monotonic()
         child.send_signal(sig)
         code = child.wait(timeout=20)
@@ -123,7 +124,8 @@ def test_signal_ends_grid_and_rerun_matches(tmp_path, reference, mode, sig):
 
     # The pending runs were cancelled: at most the two running when the signal came finished.
     kept = _finished(root)
-    assert 1 <= len(kept) <= 3, kept
+    assert 1 <= done_at_signal <= len(kept) <= done_at_signal + 2, (done_at_signal, kept)
+    assert len(kept) < len(GRID), kept
     mtimes = {f: os.path.getmtime(os.path.join(root, "runs", f)) for f in kept}
     for f in kept:  # every file there is complete (partial ones are never renamed into place)
         json.load(open(os.path.join(root, "runs", f)))
