@@ -31,7 +31,7 @@ def heldout_mask(session: np.ndarray, fraction_denominator: int = 6) -> np.ndarr
     test = np.zeros(len(session), dtype=bool)
     for s in np.unique(session):
         idx = np.flatnonzero(session == s)
-        test[idx[-len(idx) // fraction_denominator :]] = True
+        test[idx[-len(idx) // fraction_denominator :]] = True  # (-n) // d = -ceil(n / d)
     return test
 
 

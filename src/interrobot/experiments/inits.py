@@ -280,18 +280,18 @@ def _mapped_experience(store: Store, spec: RunSpec, source: str):
 def heldout_split(session: np.ndarray) -> np.ndarray:
     """Held-out correspondences: the last sixth of each babbling session (two of its twelve
     lines; of ``k`` lines, the last ``k / 6`` of them, rounded up to whole samples); True marks
-    a held-out row. Every session needs at least 2 rows, so that some are left to fit on."""
+    a held-out row (:func:`interrobot.diagnostics.heldout_mask`). Every session needs at least
+    2 rows, so that some are left to fit on."""
+    from interrobot.diagnostics import heldout_mask
     from interrobot.exceptions import InvalidInputError
 
-    test = np.zeros(len(session), dtype=bool)
-    for s in np.unique(session):
-        idx = np.flatnonzero(session == s)
-        if len(idx) < 2:
-            raise InvalidInputError(
-                f"babbling session {s} has {len(idx)} sample(s): too few to hold some out"
-            )
-        test[idx[-len(idx) // 6 :]] = True  # (-n) // 6 = -ceil(n / 6)
-    return test
+    sessions, counts = np.unique(session, return_counts=True)
+    if counts.size and counts.min() < 2:
+        s = sessions[np.argmin(counts)]
+        raise InvalidInputError(
+            f"babbling session {s} has {counts.min()} sample(s): too few to hold some out"
+        )
+    return heldout_mask(session)
 
 
 def heldout_map_error(spec: RunSpec, Xs: np.ndarray, Xt: np.ndarray, session: np.ndarray) -> float:
