@@ -228,63 +228,50 @@ class LWPR(RegressorMixin, BaseEstimator):
         period of the online loop (update with the measured sample, predict the next feed-forward).
         Same checks and results as the two calls."""
         k_fit = getattr(self, "_k_fit", None)
+        rows = None if k_fit is None else self._one_rows(x, y, x_next)
+        if rows is not None:
+            # The range checks are made in the kernel, which leaves everything unchanged if one
+            # is not certain; an x_next out of range goes the general way, so the update
+            # happens before the error.
+            X2, Y2, Xp = rows
+            Yp = np.empty((1, self.n_outputs_))
+            done = K.update_predict_checked(X2, Y2, Xp, Yp, *self._lim2, *k_fit)
+            if done == K.CHECK_SCALE:
+                self._check_scale(X2, Y2)  # raises if a value is really beyond the range
+                done = K.update_predict(X2, Y2, Xp, Yp, *k_fit)
+            if done == 1:
+                return Yp[0]
+            if done != K.XP_FAR:
+                if done != K.BAD_XP:
+                    self._continue(X2, Y2, done, True)
+                return self.predict_one(x_next)  # names a bad x_next, after the update
+        self.update_one(x, y)  # first call or unusual input: the general paths
+        return self.predict_one(x_next)
+
+    def _one_rows(self, x: Any, y: Any, x_next: Any) -> tuple | None:
+        """x, y, x_next as (1, n) float64 rows for the fused kernel, or None where the general
+        paths must handle (and name) them. The control loop's float64 vectors of the right
+        sizes are only reshaped; other real inputs are converted first."""
+        n, n_out = self._one_shapes
         if (
-            k_fit is not None
-            and type(x) is np.ndarray
+            type(x) is np.ndarray
             and type(y) is np.ndarray
             and type(x_next) is np.ndarray
             and x.dtype == _F8
             and y.dtype == _F8
             and x_next.dtype == _F8
-            and x.shape == x_next.shape == self._one_shapes[0]
-            and y.shape == self._one_shapes[1]
+            and x.shape == x_next.shape == n
+            and y.shape == n_out
         ):
-            # The control loop's case (float64 vectors of the right sizes): the range checks are
-            # made in the kernel, which leaves everything unchanged if one is not certain.
-            X2, Y2, Xp = x.reshape(1, -1), y.reshape(1, -1), x_next.reshape(1, -1)
-            Yp = np.empty((1, self.n_outputs_))
-            done = K.update_predict_checked(X2, Y2, Xp, Yp, *self._lim2, *k_fit)
-            if done == 1:
-                return Yp[0]
-            if done == K.CHECK_SCALE:
-                self._check_scale(X2, Y2)  # raises if a value is really beyond the range
-                done = K.update_predict(X2, Y2, Xp, Yp, *k_fit)
-                if done == 1:
-                    return Yp[0]
-            if done != K.XP_FAR:
-                if done != K.BAD_XP:
-                    self._continue(X2, Y2, done, True)
-                return self.predict_one(x_next)  # names a bad x_next, after the update
-        elif (
-            k_fit is not None
-            and not (np.iscomplexobj(x) or np.iscomplexobj(y) or np.iscomplexobj(x_next))
-            and np.ndim(y) <= 1
-        ):
-            X2 = np.ascontiguousarray(x, dtype=np.float64).reshape(1, -1)
-            Y2 = np.ascontiguousarray(y, dtype=np.float64).reshape(1, -1)
-            Xp = np.ascontiguousarray(x_next, dtype=np.float64).reshape(1, -1)
-            n = self.n_features_in_
-            xp = Xp[0]
-            # An x_next out of range goes the general way, so the update happens before the error.
-            if (
-                X2.shape[1] == n
-                and Xp.shape[1] == n
-                and Y2.shape[1] == self.n_outputs_
-                and np.vdot(xp, xp) <= self._lim2[0]
-            ):
-                x0, y0 = X2[0], Y2[0]
-                if not (np.vdot(x0, x0) <= self._lim2[0] and np.vdot(y0, y0) <= self._lim2[1]):
-                    self._check_scale(X2, Y2)
-                Yp = np.empty((1, self.n_outputs_))
-                done = K.update_predict(X2, Y2, Xp, Yp, *k_fit)
-                if done == 1:
-                    return Yp[0]
-                if done == K.BAD_XP:  # the update is done; predict_one names the problem
-                    return self.predict_one(x_next)
-                self._continue(X2, Y2, done, True)
-                return self.predict_one(x_next)
-        self.update_one(x, y)  # first call or unusual input: the general paths
-        return self.predict_one(x_next)
+            return x.reshape(1, -1), y.reshape(1, -1), x_next.reshape(1, -1)
+        if np.iscomplexobj(x) or np.iscomplexobj(y) or np.iscomplexobj(x_next) or np.ndim(y) > 1:
+            return None
+        rows = tuple(
+            np.ascontiguousarray(a, dtype=np.float64).reshape(1, -1) for a in (x, y, x_next)
+        )
+        if rows[0].shape[1:] == rows[2].shape[1:] == n and rows[1].shape[1:] == n_out:
+            return rows
+        return None
 
     def _update_fast(self, x: Any, y: Any) -> bool:
         """One sample into a fitted model with few conversions; False if it does not apply
