@@ -264,7 +264,8 @@ def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
     Records older than the ``learner`` entry are not checked."""
     from interrobot.experiments.runs import expected_learner_params
 
-    stored = rec.get("learner", {}).get("params") if isinstance(rec.get("learner"), dict) else None
+    learner = rec.get("learner")
+    stored = learner.get("params") if isinstance(learner, dict) else None
     if stored is None:
         return
     expected, defaults = expected_learner_params(spec)
