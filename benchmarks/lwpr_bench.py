@@ -99,7 +99,7 @@ def bench_first_call() -> None:
     print(f"first partial_fit: {t_fit:.2f} s, first predict: {t_pred:.2f} s")
 
 
-def bench_cross(repeats: int, reference: str | None = None) -> None:
+def bench_cross(repeats: int, reference: str | None = None, rounds: int = 15) -> None:
     g = np.linspace(-1, 1, 41)
     grid = np.ascontiguousarray(np.array(np.meshgrid(g, g)).reshape(2, -1).T)
     truth = cross2d(grid)
@@ -134,29 +134,52 @@ def bench_cross(repeats: int, reference: str | None = None) -> None:
     print(f"updates/s: {len(Xs) / t_upd:,.0f}  ({t_upd * 1e3:.1f} ms per 10 000)")
     print(f"predictions/s: {len(grid) / t_pred:,.0f}; with confidence: {len(grid) / t_conf:,.0f}")
     if reference:
-        side_by_side(reference, train, Xs, ys, repeats, len(grid))
+        side_by_side(reference, train, Xs, ys, repeats, len(grid), rounds)
 
 
-def side_by_side(driver: str, train, Xs: np.ndarray, ys: np.ndarray, repeats: int, n_grid: int):
-    """The reference library's driver on the same stream, alternating with ours in 3 rounds of
-    `repeats` runs each (the median of each round), so both see the same machine load."""
+def side_by_side(
+    driver: str, train, Xs: np.ndarray, ys: np.ndarray, repeats: int, n_grid: int, rounds: int
+):
+    """The reference library's driver on the same stream, alternating with ours in `rounds`
+    rounds of `repeats` runs each (the median of each round); the order within a round alternates
+    too, since whichever runs first after the switch of process runs slower (cold caches), so both
+    see the same machine load and the same switches. The ratio reported is the median of the
+    rounds' ratios, with its quartiles."""
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "stream.f64")
         np.concatenate([[len(Xs)], np.column_stack([Xs, ys]).ravel()]).tofile(path)
-        print(f"== side by side with the reference library ({driver}), same stream, 3 rounds")
-        for rnd in range(3):
-            ours = median_time(train, repeats)
+        print(
+            f"== side by side with the reference library ({driver}), same stream, {rounds} rounds"
+            f" of {repeats} runs, order alternating"
+        )
+
+        def reference() -> tuple[float, str, float]:
             out = subprocess.run(
                 [driver, path, str(repeats)], capture_output=True, text=True, check=True
             ).stdout.split("\n")
             rows = [line.split() for line in out if line.strip()]
-            theirs = statistics.median(float(r[0]) for r in rows)
-            pred = statistics.median(float(r[2]) for r in rows)
+            return (
+                statistics.median(float(r[0]) for r in rows),
+                rows[0][1],
+                statistics.median(float(r[2]) for r in rows),
+            )
+
+        ratios = []
+        for rnd in range(rounds):
+            if rnd % 2 == 0:
+                ours = median_time(train, repeats)
+                theirs, n_rf, pred = reference()
+            else:
+                theirs, n_rf, pred = reference()
+                ours = median_time(train, repeats)
+            ratios.append(theirs / ours)
             print(
                 f"round {rnd + 1}: ours {len(Xs) / ours:,.0f} updates/s, reference "
-                f"{len(Xs) / theirs:,.0f} ({rows[0][1]} RFs, {n_grid / pred:,.0f} predictions/s):"
+                f"{len(Xs) / theirs:,.0f} ({n_rf} RFs, {n_grid / pred:,.0f} predictions/s):"
                 f" {theirs / ours:.2f}x"
             )
+        q1, med, q3 = np.quantile(ratios, [0.25, 0.5, 0.75])
+        print(f"ours / reference updates/s: median {med:.2f}x (quartiles {q1:.2f}-{q3:.2f}x)")
 
 
 def bench_growth(n: int, window: int) -> None:
@@ -239,6 +262,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="shorter growing stream")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--reference", help="the reference library's driver (cross 2D side by side)")
+    ap.add_argument("--rounds", type=int, default=15, help="side-by-side rounds (--reference)")
     ap.add_argument(
         "--only", choices=["first-call", "cross", "per-call", "growth"], help="one benchmark"
     )
@@ -247,7 +271,7 @@ def main() -> None:
     if "first-call" in run:
         bench_first_call()
     if "cross" in run:
-        bench_cross(args.repeats, args.reference)
+        bench_cross(args.repeats, args.reference, args.rounds)
     if "per-call" in run:
         bench_per_call(n_train=5000, calls=2000)
     if "growth" in run:

@@ -121,11 +121,12 @@ def _q_limit(w_min, kernel):
 
 @_jit_inline
 def _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx):
-    """q = |M (x - c)|^2 for RF k of output o, with dx = x - c written out; stops once q exceeds
-    q_stop.
+    """q = |M (x - c)|^2 for RF k of output o, with dx = x - c written out; for a full M it stops
+    once q exceeds q_stop.
 
-    The partial sums only grow, so an RF far away is rejected after a few inputs. dx is only
-    complete when the sum was not cut short.
+    The partial sums only grow, so an RF far away is rejected after a few rows of M; dx is then
+    incomplete. A diagonal M sums to the end: there the early exit's data-dependent branch, taken
+    or not at random, cost more than the few products it saved (benchmarks/lwpr_bench.py).
     """
     n = xn.shape[0]
     q = 0.0
@@ -135,8 +136,6 @@ def _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx):
             dx[i] = d
             t = rf_md[o, k, i] * d
             q += t * t
-            if q > q_stop:
-                return q
         return q
     for i in range(n):
         dx[i] = xn[i] - rf_c[o, k, i]
@@ -309,6 +308,21 @@ def _scan_rf(j, o, n_c, tail, cidx):
     if j < n_c:
         return cidx[o, j]
     return tail + (j - n_c)
+
+
+@_jit_inline
+def _diag_distances(xn, o, n_visit, n_c, tail, cidx, rf_c, rf_md, act):
+    """q of every RF to visit, for a diagonal M, into act[j, 1] (visit j): a loop without
+    data-dependent branches, so the RFs overlap in the pipeline; one pass over them, testing each
+    q as _distance does, took longer. The caller's second loop reads act[j, 1] and compacts its
+    rows in place (the row it writes, n_act <= j, has already been read)."""
+    for j in range(n_visit):
+        k = _scan_rf(j, o, n_c, tail, cidx)
+        q = 0.0
+        for i in range(xn.shape[0]):
+            t = rf_md[o, k, i] * (xn[i] - rf_c[o, k, i])
+            q += t * t
+        act[j, 1] = q
 
 
 @_jit_inline
@@ -764,8 +778,8 @@ def _update_output(
     `cached`, only the RFs the candidate cache lists are visited (the same ones that matter).
 
     Two passes: the scan lists the active RFs in act (rows: index, q, w), then they are updated
-    in the same order (an
-    update changes only its own RF, so this is the interleaved order's result). The scan stays a
+    in the same order (an update changes only its own RF, so this is the interleaved order's
+    result). The scan stays a
     tight loop and the update is inlined: a call per RF, passing the state arrays, cost more
     than a small RF's update."""
     diag_only = fprm[F_DIAG_ONLY] > 0.5
@@ -779,9 +793,14 @@ def _update_output(
     k_sec = -1
     n_act = 0
     n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+    if diag_only:
+        _diag_distances(xn, o, n_visit, n_c, tail, cidx, rf_c, rf_md, act)
     for j in range(n_visit):
         k = _scan_rf(j, o, n_c, tail, cidx)
-        q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
+        if diag_only:
+            q = act[j, 1]
+        else:
+            q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
         if q > q_stop:
             continue
         w = _kernel_w(q, kernel)
@@ -1028,9 +1047,14 @@ def predict_batch(
             # Two passes, as in _update_output: list the contributing RFs, then predict with them.
             n_act = 0
             n_c, tail, n_visit = _scan_count(o, cached, n_rf, cint)
+            if diag_only:
+                _diag_distances(xn, o, n_visit, n_c, tail, cidx, rf_c, rf_md, act)
             for j in range(n_visit):
                 k = _scan_rf(j, o, n_c, tail, cidx)
-                q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
+                if diag_only:
+                    q = act[j, 1]
+                else:
+                    q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_stop, dx)
                 if q > q_stop or rf_int[o, k, TRUST] == 0:
                     continue
                 w = _kernel_w(q, kernel)
