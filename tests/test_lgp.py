@@ -20,6 +20,12 @@ def _gp(U, Y, Ut, sf2, sn2):
     return ks @ np.linalg.solve(K, Y), sf2 - np.sum(ks * np.linalg.solve(K, ks.T).T, 1) + sn2
 
 
+def _quad(U, Y, sf2, sn2):
+    """y_oᵀ(K + σn²I)⁻¹y_o per output, plainly."""
+    K = sf2 * np.exp(-0.5 * ((U[:, None] - U[None]) ** 2).sum(-1)) + sn2 * np.eye(len(U))
+    return np.einsum("so,so->o", Y, np.linalg.solve(K, Y))
+
+
 def _data(n, seed=1):
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1, 1, size=(n, 2))
@@ -36,9 +42,13 @@ def test_one_full_model_is_the_exact_gp_on_its_newest_samples():
     Xt = np.random.default_rng(2).uniform(-1, 1, size=(5, 2))
     ell = model.length_scale_
     mean, var = _gp(X[-25:] / ell, y[-25:], Xt / ell, 2.0, 0.05)
+    kappa = _quad(X[-25:] / ell, y[-25:], 2.0, 0.05) / 25  # ML scale of each output
+    np.testing.assert_allclose(model.variance_scale_, kappa, rtol=1e-9)
     pm, ps = model.predict(Xt, return_std=True)
     np.testing.assert_allclose(pm, mean, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(ps**2, np.repeat(var[:, None], 2, 1), rtol=1e-9)
+    np.testing.assert_allclose(ps**2, var[:, None] * kappa, rtol=1e-9)
+    _, ps_plain = model.set_params(per_output_variance=False).predict(Xt, return_std=True)
+    np.testing.assert_allclose(ps_plain**2, np.repeat(var[:, None], 2, 1), rtol=1e-9)
     np.testing.assert_allclose(model.predict_one(Xt[0]), pm[0], rtol=1e-12)
 
 
@@ -50,6 +60,9 @@ def test_blend_of_several_models_is_the_weighted_mean_of_their_gps():
     Xt = np.random.default_rng(3).uniform(-1, 1, size=(6, 2))
     Ut = Xt / model.length_scale_
     pm, ps = model.predict(Xt, return_std=True)
+    quad = sum(_quad(m["U"], m["Y"], 1.0, 1e-2) for m in model.local_models())
+    kappa = quad / sum(len(m["U"]) for m in model.local_models())
+    np.testing.assert_allclose(model.variance_scale_, kappa, rtol=1e-8)
     for t in range(len(Xt)):
         models = model.local_models()
         d2 = np.array([np.sum((Ut[t] - m["center"]) ** 2) for m in models])
@@ -60,7 +73,7 @@ def test_blend_of_several_models_is_the_weighted_mean_of_their_gps():
         mean = sum(wk * m[0] for wk, m in zip(w, means, strict=True)) / w.sum()
         var = sum(wk * (v[0] - 1e-2) for wk, v in zip(w, vars_, strict=True)) / w.sum() + 1e-2
         np.testing.assert_allclose(pm[t], mean, rtol=1e-8, atol=1e-10)
-        np.testing.assert_allclose(ps[t] ** 2, var, rtol=1e-8)
+        np.testing.assert_allclose(ps[t] ** 2, var * kappa, rtol=1e-8)
     for m in model.local_models():  # factor and centre are those of the kept samples
         U = m["U"]
         K = np.exp(-0.5 * ((U[:, None] - U[None]) ** 2).sum(-1)) + 1e-2 * np.eye(len(U))
@@ -125,7 +138,8 @@ def test_keep_first_batch_false_takes_only_the_kernel_from_a_pretraining_batch()
     mean, var = _gp(X1 / ell, Yn, Xt / ell, sf2, sn2)
     pm, ps = model.predict(Xt, return_std=True)
     np.testing.assert_allclose(pm, model.y_mean_ + model.y_scale_ * mean, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(ps**2, var[:, None] * model.y_scale_**2, rtol=1e-9)
+    kappa = _quad(X1 / ell, Yn, sf2, sn2) / len(X1)
+    np.testing.assert_allclose(ps**2, var[:, None] * kappa * model.y_scale_**2, rtol=1e-9)
 
 
 def test_keep_first_batch_false_changes_nothing_from_scratch():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -73,15 +75,99 @@ def test_cholesky_update_and_its_solves_on_the_leading_block():
     np.testing.assert_array_equal(v2[m:], b[m:])
 
 
-def test_predictive_variance_is_the_bayesian_one():
+def _reference_variance_scale(model, X, y, lam=1.0):
+    """κ_o by plain routes: for λ = 1 the exact GP's y_oᵀ(ΦΦᵀ + σn²I)⁻¹y_o / n (an n × n
+    solve); with forgetting Σλ y_o² − w_oᵀA w_o (the weighted residuals plus the prior's
+    penalty at the weighted ridge solution) over σn² Σλ^(n-1-i)."""
+    Phi = model._phi(X / model.norm_in_)
+    Yn = (y - model.y_mean_) / model.y_scale_
+    n = len(X)
+    if lam == 1.0:
+        C = Phi @ Phi.T + model.noise_var_ * np.eye(n)
+        return np.einsum("io,io->o", Yn, np.linalg.solve(C, Yn)) / n
+    wts = lam ** np.arange(n - 1, -1, -1.0)
+    A, w = _reference(model, X, y, lam)
+    quad = wts @ (Yn * Yn) - np.sum(w * (A @ w), axis=0)
+    return quad / (model.noise_var_ * wts.sum())
+
+
+def test_predictive_variance_is_the_bayesian_one_scaled_per_output():
     X, y = _data()
-    model = ISSGPR(n_features=40).fit(X, y)
+    y = y.copy()
+    y[:, 1] += 0.3 * np.random.default_rng(9).normal(size=len(y))  # a noisier second output
     Xt = np.random.default_rng(5).uniform(-1, 1, size=(7, 3))
-    A, _ = _reference(model, X, y)
-    Phi = model._phi(Xt / model.norm_in_)
-    var = model.noise_var_ * (1 + np.sum(Phi * np.linalg.solve(A, Phi.T).T, axis=1))
-    _, std = model.predict(Xt, return_std=True)
-    np.testing.assert_allclose(std, np.sqrt(var)[:, None] * model.y_scale_, rtol=1e-9)
+    plain = ISSGPR(n_features=40, per_output_variance=False).fit(X, y)
+    A, _ = _reference(plain, X, y)
+    Phi = plain._phi(Xt / plain.norm_in_)
+    var = plain.noise_var_ * (1 + np.sum(Phi * np.linalg.solve(A, Phi.T).T, axis=1))
+    _, std = plain.predict(Xt, return_std=True)
+    np.testing.assert_allclose(std, np.sqrt(var)[:, None] * plain.y_scale_, rtol=1e-9)
+    np.testing.assert_array_equal(plain.variance_scale_, [1.0, 1.0])
+    model = ISSGPR(n_features=40).fit(X, y)
+    kappa = _reference_variance_scale(model, X, y)
+    np.testing.assert_allclose(model.variance_scale_, kappa, rtol=1e-8)
+    assert kappa[1] > 3 * kappa[0]  # the noisier output gets the wider intervals
+    mean, std2 = model.predict(Xt, return_std=True)
+    np.testing.assert_array_equal(mean, plain.predict(Xt))  # the mean is unchanged
+    np.testing.assert_allclose(std2, std * np.sqrt(kappa), rtol=1e-9)
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.995])
+def test_variance_scale_online_equals_the_batch_reference(lam):
+    X, y = _data()
+    model = ISSGPR(n_features=40, forgetting=lam).fit(X[:150], y[:150])
+    model.partial_fit(X[150:], y[150:])
+    np.testing.assert_allclose(
+        model.variance_scale_, _reference_variance_scale(model, X, y, lam), rtol=1e-7
+    )
+
+
+def test_variance_scale_calibrates_outputs_with_different_noise():
+    # Two outputs of one function, noise 0.05 and 0.5: with one shared σn² the intervals of
+    # the first are too wide and those of the second too narrow; scaled, both cover ~95 %.
+    rng = np.random.default_rng(3)
+    X, Xt = rng.uniform(-1, 1, size=(600, 2)), rng.uniform(-1, 1, size=(3000, 2))
+
+    def outputs(X):
+        f = np.sin(3 * X[:, 0]) + X[:, 1]
+        noise = rng.normal(size=(len(X), 2)) * [0.05, 0.5]
+        return f[:, None] + noise
+
+    y, yt = outputs(X), outputs(Xt)
+    cover = {}
+    for scaled in (False, True):
+        mean, std = ISSGPR(n_features=50, per_output_variance=scaled).fit(X, y).predict(
+            Xt, return_std=True
+        )
+        cover[scaled] = np.mean(np.abs(yt - mean) <= 1.96 * std, axis=0)
+    assert cover[False][0] > 0.99 and cover[False][1] < 0.9
+    assert np.all((cover[True] > 0.92) & (cover[True] < 0.98))
+
+
+def test_version_1_file_loads_with_unscaled_variances(tmp_path):
+    X, y = _data()
+    model = ISSGPR(n_features=20).fit(X, y)
+    path = tmp_path / "m.npz"
+    model.save(path)
+    with np.load(path) as f:
+        arrays = {k: f[k] for k in f.files if k not in ("y_sq_", "n_eff_")}
+    meta = json.loads(str(arrays["meta_json"]))
+    meta["version"] = 1
+    arrays["meta_json"] = np.array(json.dumps(meta))
+    old = tmp_path / "v1.npz"
+    np.savez(old, **arrays)
+    loaded = ISSGPR.load(old)
+    np.testing.assert_array_equal(loaded.variance_scale_, [1.0, 1.0])
+    _, std = loaded.predict(X[:5], return_std=True)
+    _, std_plain = model.set_params(per_output_variance=False).predict(X[:5], return_std=True)
+    np.testing.assert_allclose(std, std_plain, rtol=1e-12)
+    loaded.partial_fit(X[:3], y[:3])  # learns on; the sums stay unknown
+    np.testing.assert_array_equal(loaded.variance_scale_, [1.0, 1.0])
+    meta["version"] = 2  # a version-2 file without the sums is refused in one line
+    arrays["meta_json"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(InvalidInputError, match="no y_sq_"):
+        ISSGPR.load(tmp_path / "bad.npz")
 
 
 def test_from_scratch_keeps_the_given_hyperparameters():

@@ -281,6 +281,7 @@ class KernelEstimatorMixin:
 
     _file_format = ""
     _file_version = 1
+    _file_versions_read: tuple[int, ...] = ()  # versions load accepts; () = only the current one
     _META = ("n_features_in", "n_outputs", "single_output", "optimized", "signal_var",
              "noise_var", "n_samples_seen")  # fmt: skip
 
@@ -297,21 +298,29 @@ class KernelEstimatorMixin:
         save_npz_atomic(path, meta_json=np.array(json.dumps(meta)), **arrays)
 
     @classmethod
-    def _read_npz(cls, path, names, dtype=None) -> tuple[Any, dict, dict[str, np.ndarray], str]:
+    def _read_npz(
+        cls, path, names, dtype=None, optional=()
+    ) -> tuple[Any, dict, dict[str, np.ndarray], str]:
         """The model with the file's hyper-parameters and fitted scalars, the meta dict, the
-        named arrays and the path as text; the format and version checked."""
+        named arrays (of ``optional``, those the file has) and the path as text; the format and
+        version checked (any of ``_file_versions_read``)."""
         import os
 
         where = os.fspath(path)
-        fmt, version = cls._file_format, cls._file_version
+        fmt, versions = cls._file_format, cls._file_versions_read or (cls._file_version,)
         try:
             with np.load(where, allow_pickle=False) as f:
                 meta = json.loads(str(f["meta_json"]))
-                arrays = {name: np.ascontiguousarray(f[name], dtype=dtype) for name in names}
+                present = [name for name in optional if name in f.files]
+                arrays = {
+                    name: np.ascontiguousarray(f[name], dtype=dtype)
+                    for name in (*names, *present)
+                }
         except (KeyError, ValueError, OSError) as exc:
             raise InvalidInputError(f"{where!r} is not an {fmt} file: {exc}") from None
-        if meta.get("format") != fmt or meta.get("version") != version:
-            raise InvalidInputError(f"{where!r} is not an {fmt} file of version {version}")
+        if meta.get("format") != fmt or meta.get("version") not in versions:
+            wanted = " or ".join(map(str, versions))
+            raise InvalidInputError(f"{where!r} is not an {fmt} file of version {wanted}")
         model = cls(**meta["params"])
         model.n_features_in_, model.n_outputs_ = int(meta["n_features_in"]), int(meta["n_outputs"])
         model.single_output_ = bool(meta["single_output"])
@@ -326,6 +335,22 @@ class KernelEstimatorMixin:
         tags.target_tags.multi_output = True
         tags.target_tags.single_output = True
         return tags
+
+
+#: Floor of a per-output variance scale (a fit exact to round-off would otherwise give 0).
+VAR_SCALE_MIN = 1e-6
+
+
+def ml_variance_scale(quad: np.ndarray, n: float) -> np.ndarray:
+    """Per-output maximum-likelihood factor κ of a GP's covariance, given its kernel: for
+    y ~ N(0, κ C) with C = K + σn²I, κ = yᵀC⁻¹y / n. ``quad`` holds yᵀC⁻¹y per output (n_out,)
+    and n the number of samples; κ multiplies the signal and the noise variance alike, so the
+    predictive mean is unchanged and the predictive variance scales by κ. Floored at
+    VAR_SCALE_MIN; ones without data."""
+    quad = np.asarray(quad, dtype=float)
+    if not n > 0:
+        return np.ones_like(quad)
+    return np.maximum(quad / n, VAR_SCALE_MIN)
 
 
 def check_arrays(where: str, arrays: dict[str, np.ndarray], shapes: dict[str, tuple]) -> None:

@@ -13,8 +13,12 @@ a new local model is created at the sample. A local model keeps at most ``max_lo
 its region. Its centre is the mean of its samples. Each model keeps the upper Cholesky factor of
 K + σn²I, updated in O(N²) per insertion (append one row) and per removal (a rank-one update of
 the remaining block), and its weights α = (K + σn²I)⁻¹y. A prediction blends the
-``n_predict`` most activated models' GP predictions, weighted by activation; the predictive
-variance is blended with the same weights (the paper gives the mean only), plus the noise σn².
+``n_predict`` most activated models' GP predictions, weighted by activation; the
+predictive variance is blended with the same weights (the paper gives the mean only), plus the
+noise σn²; with ``per_output_variance`` it is scaled per output by the maximum-likelihood factor
+κₒ of the local models' data (:attr:`LocalGPR.variance_scale_`): the kernel is shared, but the
+outputs' noise levels are not. The blend's own error (the local means' disagreement) is not in
+this variance: for a nearly noiseless output it is over-confident (docs/learners.md).
 
 The hyper-parameters are chosen as for :class:`interrobot.learners.rff.ISSGPR`: by maximising
 an exact GP's marginal likelihood on the first batch of ≥ ``n_opt_min`` samples, else the given
@@ -245,12 +249,15 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             kernel (optimised if ``optimize``) and the output scaling only; no local model keeps
             its samples (they are not counted in ``n_samples_seen_``). A smaller first batch
             (learning from scratch) is learned either way.
+        per_output_variance: Scale each output's predictive variance by its maximum-likelihood
+            factor :attr:`variance_scale_` (the mean is unchanged); False: the shared kernel's.
 
     Attributes:
         n_features_in_, n_outputs_: Numbers of inputs and outputs.
         length_scale_, signal_var_, noise_var_: The kernel in use; optimized_: from the likelihood.
         n_models_: Number of local models.
         y_mean_, y_scale_: (n_outputs_,) output offset and scale.
+        variance_scale_: (n_outputs_,) factor of each output's predictive variance.
         n_samples_seen_: Number of samples learned.
     """
 
@@ -270,6 +277,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "random_state": [Interval(Integral, 0, None, closed="left"), None],
         "keep_first_batch": ["boolean"],
+        "per_output_variance": ["boolean"],
     }
 
     def __init__(
@@ -288,6 +296,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         norm_out: Any = 1.0,
         random_state: int | None = 0,
         keep_first_batch: bool = True,
+        per_output_variance: bool = True,
     ) -> None:
         self.length_scale = length_scale
         self.signal_var = signal_var
@@ -303,6 +312,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.norm_out = norm_out
         self.random_state = random_state
         self.keep_first_batch = keep_first_batch
+        self.per_output_variance = per_output_variance
 
     # ------------------------------------------------------------------ training
 
@@ -406,6 +416,21 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         self._check_fitted()
         return int(self._s_nm[0])
 
+    @property
+    def variance_scale_(self) -> np.ndarray:
+        """(n_outputs_,) factor κₒ of each output's predictive variance: the maximum-likelihood
+        scale of the local GPs' covariance for that output given the shared kernel,
+        Σₖ yₖᵀ(Kₖ + σn²I)⁻¹yₖ / Σₖ Nₖ over the local models' current samples (ones without
+        local models or with ``per_output_variance=False``)."""
+        self._check_fitted()
+        K = self.n_models_
+        if not self.per_output_variance or K == 0:
+            return np.ones(self.n_outputs_)
+        cnt = self._s_cnt[:K]
+        kept = np.arange(self._s_Y.shape[1])[None, :] < cnt[:, None]  # (K, N)
+        quad = np.einsum("ks,kso,kso->o", kept, self._s_Y[:K], self._s_alpha[:K])
+        return _gp.ml_variance_scale(quad, float(cnt.sum()))
+
     def local_models(self) -> list[dict[str, np.ndarray]]:
         """Copies of the local models in normalised units (u = x / (norm_in·ℓ), standardised y),
         oldest sample first, for inspection and tests. Keys: center, U, Y, R, alpha."""
@@ -471,7 +496,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         var = np.empty_like(mean)
         for i in range(len(X2)):
             _predict(X2[i], *self._k_pred, bool(return_std), *self._k_scratch, mean[i], var[i])
-        std = np.sqrt(var) if return_std else None
+        std = np.sqrt(var * self.variance_scale_) if return_std else None
         if self.single_output_:
             mean = mean[:, 0]
             std = std[:, 0] if return_std else None

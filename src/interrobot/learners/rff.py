@@ -25,7 +25,10 @@ features and R; each output has its own weights, mean and scale (the first batch
 standard deviation). A first call with fewer than ``n_opt_min`` samples (learning from scratch)
 keeps the given hyper-parameters, and outputs are then scaled by ``norm_out``. ``forgetting`` < 1
 discounts old samples exponentially (A ← λA + φφᵀ), the prior included, as exponentially
-weighted recursive least squares does. The file format of
+weighted recursive least squares does. With ``per_output_variance`` each output's predictive
+variance is scaled by its maximum-likelihood factor κₒ given the shared ℓ, σf², σn²
+(:attr:`ISSGPR.variance_scale_`, from the running sums y_sq_ and n_eff_): the outputs share the
+kernel but not their noise levels. The file format of
 :meth:`ISSGPR.save` is in ``docs/learners.md``.
 
 Example:
@@ -55,7 +58,7 @@ from interrobot.validation import Integral, Interval, Real, validate_params
 __all__ = ["ISSGPR", "RFFRegressor", "default_issgpr", "default_rff"]
 
 FILE_FORMAT = "interrobot-issgpr"
-FILE_VERSION = 1
+FILE_VERSION = 2  # 2 added y_sq_ and n_eff_ (version-1 files load, with unscaled variances)
 _ARRAYS = (
     "omega_",
     "R_",
@@ -65,6 +68,7 @@ _ARRAYS = (
     "norm_in_",
     "length_scale_",
 )
+_ARRAYS_V2 = ("y_sq_", "n_eff_")
 
 
 @njit(cache=True, nogil=True)
@@ -95,19 +99,27 @@ def _predict(x, inv_norm, omega, scale, w, y_mean, y_scale, phi, out):  # pragma
 
 @njit(cache=True, nogil=True)
 def _update(
-    x, y, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, phi, v, g, e
+    x, y, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi, v, g, e
 ):  # pragma: no cover - compiled
     """One sample: R ← chol(λRᵀR + φφᵀ), w ← w + A⁻¹φ (y − φᵀw), with A the updated matrix
-    (exact for any λ: λb + φy = (A − φφᵀ)w + φy). Returns 1 on non-finite data."""
+    (exact for any λ: λb + φy = (A − φφᵀ)w + φy); y_sq ← λ y_sq + yₙ², n_eff ← λ n_eff + 1
+    (unless n_eff < 0: not kept). Returns 1 on non-finite data."""
     if not (_gp.all_finite(x) and _gp.all_finite(y)):
         return 1
     _features(x, inv_norm, omega, scale, phi)
     m, n_out = w.shape
+    lam = sqrt_lam * sqrt_lam
+    keep = n_eff[0] >= 0.0
     for o in range(n_out):
         s = 0.0
         for i in range(m):
             s += phi[i] * w[i, o]
-        e[o] = (y[o] - y_mean[o]) / y_scale[o] - s
+        yn = (y[o] - y_mean[o]) / y_scale[o]
+        e[o] = yn - s
+        if keep:
+            y_sq[o] = lam * y_sq[o] + yn * yn
+    if keep:
+        n_eff[0] = lam * n_eff[0] + 1.0
     if sqrt_lam != 1.0:
         for i in range(m):
             for j in range(i, m):
@@ -145,6 +157,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         norm_out: Output scale(s) when the hyper-parameters are not optimised (from scratch);
             scalar or (n_outputs,). An optimised model scales by the first batch's std instead.
         random_state: Seed of the frequencies and of the likelihood's subset.
+        per_output_variance: Scale each output's predictive variance by its maximum-likelihood
+            factor :attr:`variance_scale_` (the mean is unchanged); False: the shared σn²'s.
 
     Attributes:
         n_features_in_: Number of inputs.
@@ -154,10 +168,14 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         omega_: (D, n_features_in_) frequencies (of z = x / norm_in).
         R_: (2D, 2D) upper Cholesky factor of A; w_: (2D, n_outputs_) weights.
         y_mean_, y_scale_: (n_outputs_,) output offset and scale.
+        y_sq_: (n_outputs_,) forgetting sum of the scaled outputs' squares; n_eff_: (1,) the
+            forgetting count of samples (−1: not known, a version-1 file).
+        variance_scale_: (n_outputs_,) factor of each output's predictive variance.
         n_samples_seen_: Number of samples learned.
     """
 
-    _fitted_attribute = "w_"  # present once fitted (see _gp.KernelEstimatorMixin)
+    _fitted_attribute = "w_"
+    _file_versions_read = (1, 2)  # present once fitted (see _gp.KernelEstimatorMixin)
     _file_format, _file_version = FILE_FORMAT, FILE_VERSION
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
@@ -172,6 +190,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         "norm_in": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "random_state": [Interval(Integral, 0, None, closed="left"), None],
+        "per_output_variance": ["boolean"],
     }
 
     def __init__(
@@ -188,6 +207,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         norm_in: Any = 1.0,
         norm_out: Any = 1.0,
         random_state: int | None = 0,
+        per_output_variance: bool = True,
     ) -> None:
         self.n_features = n_features
         self.length_scale = length_scale
@@ -201,6 +221,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         self.norm_in = norm_in
         self.norm_out = norm_out
         self.random_state = random_state
+        self.per_output_variance = per_output_variance
 
     # ------------------------------------------------------------------ training
 
@@ -295,6 +316,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             Pw = Phi * wts[s : s + 4096, None]
             A += Pw.T @ Phi
             b += Pw.T @ Yn[s : s + 4096]
+        self.y_sq_ = wts @ (Yn * Yn)
+        self.n_eff_ = np.array([wts.sum()])
         self.R_ = np.ascontiguousarray(_cholesky_upper(A))
         self.w_ = np.ascontiguousarray(_cho_solve(self.R_, b))
         self.n_features_in_, self.n_outputs_ = n_in, n_out
@@ -327,6 +350,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             math.sqrt(float(self.forgetting)),
             self.R_,
             self.w_,
+            self.y_sq_,
+            self.n_eff_,
             self._k_phi,
         )
         self._k_pred = (
@@ -356,11 +381,25 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
 
             V = solve_triangular(self.R_, Phi.T, trans="T", lower=False, check_finite=False)
             var = self.noise_var_ * (1.0 + np.sum(V * V, axis=0))
-            std = np.sqrt(var)[:, None] * self.y_scale_
+            std = np.sqrt(var[:, None] * self.variance_scale_) * self.y_scale_
         if self.single_output_:
             mean = mean[:, 0]
             std = std[:, 0] if return_std else None
         return (mean, std) if return_std else mean
+
+    @property
+    def variance_scale_(self) -> np.ndarray:
+        """(n_outputs_,) factor κₒ of each output's predictive variance: the maximum-likelihood
+        scale of output o's covariance given the shared kernel and noise,
+        yₒᵀ(ΦΦᵀ + σn²I)⁻¹yₒ / n = (y_sqₒ − bₒᵀwₒ) / (σn² n) by Woodbury, with bₒᵀwₒ = |R wₒ|²
+        (forgetting: the same with the discounted sums, the prior's discount neglected). Ones
+        with ``per_output_variance=False`` or a version-1 file (n_eff_ < 0)."""
+        self._check_fitted()
+        n = float(self.n_eff_[0])
+        if not self.per_output_variance or n < 0:
+            return np.ones(self.n_outputs_)
+        fitted = np.sum((self.R_ @ self.w_) ** 2, axis=0)
+        return _gp.ml_variance_scale((self.y_sq_ - fitted) / self.noise_var_, n)
 
     def predict_one(self, x: np.ndarray) -> np.ndarray:
         """Fast path of ``predict`` for one sample x (n_features_in,) → (n_outputs,)."""
@@ -382,7 +421,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     def save(self, path: str | os.PathLike) -> None:
         """Write the fitted model to an ``.npz`` file (format in docs/learners.md), atomically."""
         self._check_fitted()
-        self._save_npz(path, {name: getattr(self, name) for name in _ARRAYS})
+        self._save_npz(path, {name: getattr(self, name) for name in _ARRAYS + _ARRAYS_V2})
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> ISSGPR:
@@ -391,8 +430,15 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         Raises:
             InvalidInputError: not such a file, another version, or inconsistent contents.
         """
-        model, _, arrays, where = cls._read_npz(path, _ARRAYS, dtype=np.float64)
+        model, meta, arrays, where = cls._read_npz(
+            path, _ARRAYS, dtype=np.float64, optional=_ARRAYS_V2
+        )
         n_in, n_out, D = model.n_features_in_, model.n_outputs_, int(model.n_features)
+        if meta["version"] == 1:  # no sums for the variance scales: unscaled, as it predicted
+            arrays["y_sq_"], arrays["n_eff_"] = np.zeros(n_out), np.array([-1.0])
+        missing = [name for name in _ARRAYS_V2 if name not in arrays]
+        if missing:
+            raise InvalidInputError(f"{where!r} is not an {FILE_FORMAT} file: no {missing[0]}")
         _gp.check_arrays(
             where,
             arrays,
@@ -404,6 +450,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
                 y_scale_=(n_out,),
                 norm_in_=(n_in,),
                 length_scale_=(n_in,),
+                y_sq_=(n_out,),
+                n_eff_=(1,),
             ),
         )
         for name, a in arrays.items():
