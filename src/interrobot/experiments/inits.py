@@ -67,6 +67,10 @@ class TransferSettings:
         (:func:`interrobot.transfer.methods.pretrain_with_strength`).
     extra_sources: More source robots whose mapped experience joins the run's source's
         (multi-source transfer; a source equal to the target is skipped).
+    combine: None: the learner itself is pre-trained (the paper's way). ``"residual"`` or
+        ``"confidence"``: the pre-trained learner becomes a frozen prior and a fresh copy learns
+        online, its residual or blended by confidence (:class:`~interrobot.learners.residual.
+        ResidualLearner`; issue 15's method (c)).
     babble_lines: Fit the map on the correspondences of only the first ``babble_lines`` of the
         babbling lines of each star (both robots' samples of those lines) and count only the
         target's babbling time of those lines; None: all of them (the paper's).
@@ -77,10 +81,21 @@ class TransferSettings:
     strength: float = 1.0
     extra_sources: tuple[str, ...] = ()
     babble_lines: int | None = None
+    combine: str | None = None
 
     def __post_init__(self) -> None:
         from interrobot.exceptions import InvalidParameterError
         from interrobot.experiments.store import BABBLE_LINES
+
+        if self.combine not in (None, "residual", "confidence"):
+            raise InvalidParameterError(
+                f"combine must be None, 'residual' or 'confidence', got {self.combine!r}"
+            )
+        if self.combine is not None and self.strength != 1.0:
+            raise InvalidParameterError(
+                f"a frozen prior is not discounted: strength must be 1 with combine, got "
+                f"{self.strength!r}"
+            )
 
         k = self.babble_lines
         if k is not None and (isinstance(k, bool) or not isinstance(k, int)
@@ -143,6 +158,20 @@ def _transfer(store: Store, spec: RunSpec, learner) -> Prepared:
     else:
         stats.update(pretrain_with_strength(learner, X, tau, strength))
     return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
+
+
+def _transfer_apart(store: Store, spec: RunSpec, learner) -> Prepared:
+    """Issue 15's method (c): the learner pre-trained as :func:`_transfer` does becomes a frozen
+    prior; a fresh copy of it (same settings) learns online (``TransferSettings.combine``)."""
+    from sklearn.base import clone
+
+    from interrobot.learners.residual import residual_on
+
+    fresh = clone(learner)
+    prepared = _transfer(store, spec, learner)
+    combine = INITS.get(spec.init).settings().combine
+    return Prepared(residual_on(prepared.learner, fresh, combine), prepared.babbling_time,
+                    prepared.stats)  # fmt: skip
 
 
 def _transfer_init(name: str) -> Initialisation | None:
@@ -308,7 +337,7 @@ def _method(name: str, label: str, description: str, **settings) -> None:
     INITS.add(
         name,
         Initialisation(
-            _transfer,
+            _transfer_apart if settings.get("combine") else _transfer,
             label,
             needs_source=True,
             needs=TRANSFER_NEEDS,
@@ -341,6 +370,17 @@ del _k
 _method("transfer-pa-s0.3-b3", "PA, strength 0.3, 3 lines",
         "the paper's map, prior discounted to 0.3, 3 babbling lines per star",
         map="pa", strength=0.3, babble_lines=3)  # fmt: skip
+
+
+# The transferred model kept apart (issue 15's method (c)): candidates of E6-select-apart.
+_method("transfer-ridge-res", "ridge, residual", "ridge map; the transferred model frozen, the "
+        "online one learns its residual", map="ridge", combine="residual")  # fmt: skip
+_method("transfer-ridge-res-b1", "ridge, residual, 1 line", "as transfer-ridge-res, 1 babbling "
+        "line per star", map="ridge", combine="residual", babble_lines=1)  # fmt: skip
+_method("transfer-ridge-conf", "ridge, confidence blend", "ridge map; the transferred and the "
+        "online model blended by confidence", map="ridge", combine="confidence")  # fmt: skip
+_method("transfer-pa-res", "PA, residual", "the paper's map; the transferred model frozen, the "
+        "online one learns its residual", map="pa", combine="residual")  # fmt: skip
 
 
 # Beside E6's candidates: the paper's map with the source's last 5 trials (issue 15's table).

@@ -168,11 +168,11 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         return store.load(spec)
     robot = load_robot(spec.target)
     traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
-    learner = make_learner(spec.target, traj, spec.learner)
+    configured = make_learner(spec.target, traj, spec.learner)
     start = time.perf_counter()
-    prepared = INITS.get(spec.init).prepare(store, spec, learner)
+    prepared = INITS.get(spec.init).prepare(store, spec, configured)
     init_time = time.perf_counter() - start
-    learner = prepared.learner
+    learner = prepared.learner  # the configured one, or a wrapper around it
     result: LearningResult = learn_online(
         robot, traj, learner, spec.n_trials, progress=progress, keep_experience=True
     )
@@ -184,7 +184,8 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         "init_wall_time": init_time,
         "trials": result.rows(),
         "n_receptive_fields": n_receptive_fields(learner),
-        "learner": {"class": type(learner).__name__, "params": learner.get_params()},
+        # The key's learner and its settings (a wrapper's prior and online part share them).
+        "learner": {"class": type(configured).__name__, "params": configured.get_params()},
         **prepared.stats,
     }
     result.first_log.save(store.first_log_path(spec))

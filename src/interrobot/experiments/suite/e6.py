@@ -324,6 +324,13 @@ _add("E6-select-babble", "choosing how many babbling lines transfer needs (seeds
      E1_PAIRS, (*CHOSEN, *BABBLE_CANDIDATES), 16, GOAL_CLAIM)  # fmt: skip
 #: Chosen on seeds 0-4 by the same rule among them (E6-select-babble); reported by E6.
 BABBLE_CHOSEN = ("transfer-ridge-s0.3-b1",)
+#: Round 3 (issue 15's method (c)): the transferred model kept apart, beside round 2's choice;
+#: the same rule, seeds 0-4 only (``scripts/select_transfer.py STORE --experiment
+#: E6-select-apart``).
+APART_CANDIDATES = ("transfer-ridge-res", "transfer-ridge-res-b1", "transfer-ridge-conf",
+                    "transfer-pa-res")  # fmt: skip
+_add("E6-select-apart", "choosing a transferred model kept apart (seeds 0-4 only)", E1_PAIRS,
+     (*BABBLE_CHOSEN, *APART_CANDIDATES), 16, GOAL_CLAIM)  # fmt: skip
 _add("E6", "the chosen transfer methods against the paper's, youbot <-> pincher, d = 16",
      E1_PAIRS, (*CHOSEN, *BABBLE_CHOSEN), 16, GOAL_CLAIM)  # fmt: skip
 _add("E6b", "transfer methods beyond the paper, youbot <-> arm3, d = 7",
