@@ -212,7 +212,7 @@ NUMBERS = [
      "learner 'lgp:foo=1': lgp has no setting 'foo'; its settings are: keep_first_batch, "
      "length_scale, max_local, "
      "min_length_scale, n_opt_max, n_opt_min, n_predict, noise_var, norm_in, norm_out, optimize, "
-     "random_state, signal_var, w_gen")),
+     "per_output_variance, random_state, signal_var, w_gen")),
     (["learn", "planar2", "--learner", "lgp:w_gen=2"], _usage("learn", "argument --learner: The "
      "'w_gen' parameter of LocalGPR must be a float in the range (0.0, 1.0). Got 2 instead.")),
     (["reproduce", "E7", "--learner", "issgpr:n_features"], _usage("reproduce", "argument "

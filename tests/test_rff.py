@@ -130,8 +130,8 @@ def test_variance_scale_calibrates_outputs_with_different_noise():
 
     def outputs(X):
         f = np.sin(3 * X[:, 0]) + X[:, 1]
-        noise = rng.normal(size=(len(X), 2)) * [0.05, 0.5]
-        return f[:, None] + noise
+        e1, e2 = 0.05 * rng.normal(size=len(X)), 0.5 * rng.normal(size=len(X))
+        return np.column_stack([f + e1, f + e2])
 
     y, yt = outputs(X), outputs(Xt)
     cover = {}
