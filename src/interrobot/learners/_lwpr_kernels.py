@@ -779,9 +779,8 @@ def _update_output(
 
     Two passes: the scan lists the active RFs in act (rows: index, q, w), then they are updated
     in the same order (an update changes only its own RF, so this is the interleaved order's
-    result). The scan stays a
-    tight loop and the update is inlined: a call per RF, passing the state arrays, cost more
-    than a small RF's update."""
+    result). The scan stays a tight loop and the update is inlined: a call per RF, passing the
+    state arrays, cost more than a small RF's update."""
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
     w_gen = fprm[F_W_GEN]

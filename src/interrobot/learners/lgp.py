@@ -13,12 +13,12 @@ a new local model is created at the sample. A local model keeps at most ``max_lo
 its region. Its centre is the mean of its samples. Each model keeps the upper Cholesky factor of
 K + σn²I, updated in O(N²) per insertion (append one row) and per removal (a rank-one update of
 the remaining block), and its weights α = (K + σn²I)⁻¹y. A prediction blends the
-``n_predict`` most activated models' GP predictions, weighted by activation; the
-predictive variance is blended with the same weights (the paper gives the mean only), plus the
-noise σn²; with ``per_output_variance`` it is scaled per output by the maximum-likelihood factor
-κₒ of the local models' data (:attr:`LocalGPR.variance_scale_`): the kernel is shared, but the
-outputs' noise levels are not. The blend's own error (the local means' disagreement) is not in
-this variance: for a nearly noiseless output it is over-confident (docs/learners.md).
+``n_predict`` most activated models' GP predictions, weighted by activation; the predictive
+variance is blended with the same weights (the paper gives the mean only), plus the noise σn²;
+with ``per_output_variance`` it is scaled per output by the maximum-likelihood factor κₒ of the
+local models' data (:attr:`LocalGPR.variance_scale_`): the kernel is shared, but the outputs'
+noise levels are not. The blend's own error (the local means' disagreement) is not in this
+variance: for a nearly noiseless output it is over-confident (docs/learners.md).
 
 The hyper-parameters are chosen as for :class:`interrobot.learners.rff.ISSGPR`: by maximising
 an exact GP's marginal likelihood on the first batch of ≥ ``n_opt_min`` samples, else the given
