@@ -11,6 +11,7 @@ whichever executor and however many workers.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -40,21 +41,57 @@ __all__ = ["DaskAddress", "parse_dask_address", "run_grid", "stages"]
 Task = tuple[str, tuple]
 
 
-def _execute(root: str, task: Task, cards: tuple = ()):
+def _grid_warnings() -> tuple[type[Warning], ...]:
+    """interrobot's own warnings, which the grid issues once each, however many of its tasks
+    raise them (a fast trajectory warns in every run that tracks it)."""
+    from interrobot.exceptions import VelocityLimitWarning
+    from interrobot.experiments.store import CorruptStoreWarning
+
+    return (VelocityLimitWarning, CorruptStoreWarning)
+
+
+def _execute(root: str, task: Task, cards: tuple = ()) -> list[tuple]:
     """Run one task in a worker (module level, so it pickles); ``cards`` are the specs of the
-    robot cards the grid uses, shipped by content (a Dask worker need not see the files)."""
+    robot cards the grid uses, shipped by content (a Dask worker need not see the files).
+    Returns interrobot's warnings the task raised, as (category, message, filename, lineno), for
+    the parent to issue once each (:class:`_WarnOnce`); any other warning is re-issued here."""
     from threadpoolctl import threadpool_limits
 
     from interrobot.robots.card import install_cards
 
     install_cards(cards)
     kind, args = task
-    with threadpool_limits(1):  # one BLAS thread: same numbers however the work is spread
-        store = Store(root)
-        if kind == "babble":
-            store.babbling(*args)
-            return None
-        return run(store, args[0])
+    ours = _grid_warnings()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ours[0])
+        warnings.simplefilter("always", ours[1])
+        with threadpool_limits(1):  # one BLAS thread: same numbers however the work is spread
+            store = Store(root)
+            if kind == "babble":
+                store.babbling(*args)
+            else:
+                run(store, args[0])
+    found = []
+    for w in caught:
+        if issubclass(w.category, ours):
+            found.append((w.category, str(w.message), w.filename, w.lineno))
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return found
+
+
+class _WarnOnce:
+    """Issues each distinct warning (category and message) of the grid's tasks once, in this
+    process, where the worker raised it (file and line)."""
+
+    def __init__(self) -> None:
+        self.seen: set[tuple] = set()
+
+    def __call__(self, found) -> None:
+        for category, message, filename, lineno in found or ():
+            if (category, message) not in self.seen:
+                self.seen.add((category, message))
+                warnings.warn_explicit(message, category, filename, lineno)
 
 
 def stages(specs: Iterable[RunSpec]) -> tuple[list[Task], list[Task]]:
@@ -102,18 +139,19 @@ def run_grid(
     cards = _cards(specs)
     todo = [t for t in first + rest if not _finished(store, t)]
     bar = _bar(len(first) + len(rest), len(first) + len(rest) - len(todo), progress)
+    show = _WarnOnce()
     try:
         for stage in (first, rest):
             tasks = [t for t in stage if t in todo]
             if not tasks:
                 continue
             if dask_address is not None:
-                _run_dask(root, tasks, dask_address, bar, cards)
+                _run_dask(root, tasks, dask_address, bar, cards, show)
             elif workers > 1:
-                _run_processes(root, tasks, workers, bar, cards)
+                _run_processes(root, tasks, workers, bar, cards, show)
             else:
                 for t in tasks:
-                    _execute(root, t)
+                    show(_execute(root, t))
                     _tick(bar, t)
     finally:
         if bar is not None:
@@ -152,7 +190,7 @@ def _tick(bar, task: Task) -> None:
         bar.update(1)
 
 
-def _run_processes(root, tasks, workers, bar, cards=()) -> None:
+def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
     """Tasks on local spawned processes; SIGINT/SIGTERM or an error end them all within
     seconds (see :mod:`interrobot.experiments.interrupts`)."""
     import multiprocessing
@@ -169,7 +207,9 @@ def _run_processes(root, tasks, workers, bar, cards=()) -> None:
         try:
             futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
             for fut in as_completed(futures):
-                fut.result()  # re-raise a worker's error here
+                messages = fut.result()  # re-raise a worker's error here
+                if show is not None:
+                    show(messages)
                 _tick(bar, futures[fut])
         except BaseException:
             with signals_deferred():
@@ -185,7 +225,7 @@ def _run_processes(root, tasks, workers, bar, cards=()) -> None:
 DASK_CONNECT_TIMEOUT = 20.0
 
 
-def _run_dask(root, tasks, address, bar, cards=()) -> None:
+def _run_dask(root, tasks, address, bar, cards=(), show=None) -> None:
     """Tasks on a Dask cluster (``address`` as :func:`parse_dask_address` reads it). SIGINT or
     SIGTERM cancel every future; a local cluster's workers are ended (they also exit when this
     process dies), a remote cluster's workers finish only the task they are running."""
@@ -224,7 +264,9 @@ def _run_dask(root, tasks, address, bar, cards=()) -> None:
             futures = [client.submit(_execute, root, t, shipped, pure=False) for t in tasks]
             index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
             for fut in dask_completed(futures):
-                fut.result()
+                messages = fut.result()
+                if show is not None:
+                    show(messages)
                 _tick(bar, index[fut.key])
         except BaseException:
             with signals_deferred():
