@@ -97,10 +97,14 @@ def test_kernel_warm_up_says_so_only_when_it_is_slow(capsys, monkeypatch):
     from interrobot.commands import _common
     from interrobot.learners import LEARNERS
 
+    monkeypatch.setattr(_common, "_WARMED", set())
     monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 600.0)
     _common.warm_up_learners(LEARNERS.names() + ["lgp:w_gen=0.7"])  # every learner's loop calls
     assert capsys.readouterr().err == ""
     monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 0.0)
+    _common.warm_up_learners(["lwpr"])  # warmed already in this process: nothing to do
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(_common, "_WARMED", set())
     _common.warm_up_learners(["lwpr", "lwpr"])
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("compiling the numba kernels of lwpr (")

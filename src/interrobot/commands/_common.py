@@ -282,16 +282,19 @@ def progress_bar(total: int, desc: str):
 
 #: A kernel warm-up slower than this is a numba compile (a cold cache), which is worth a notice.
 COMPILE_NOTICE_AFTER = 2.0
+#: Learners warmed up in this process (``learn`` runs the run and its scratch baseline).
+_WARMED: set[str] = set()
 
 
 def warm_up_learners(names) -> None:
     """Compile the learners' kernels before the work starts, saying so if it takes long: after an
-    install or an upgrade numba compiles them once (minutes), with no run finishing meanwhile."""
+    install or an upgrade numba compiles them once (minutes), with no run finishing meanwhile.
+    Once per learner and process."""
     import threading
 
     from interrobot.learning import compile_learner_kernels
 
-    names = list(dict.fromkeys(names))
+    names = [n for n in dict.fromkeys(names) if n not in _WARMED]
     if not names:
         return
     notice = threading.Timer(
@@ -306,6 +309,7 @@ def warm_up_learners(names) -> None:
     notice.start()
     try:
         compile_learner_kernels(names)
+        _WARMED.update(names)
     finally:
         notice.cancel()
 
