@@ -7,7 +7,7 @@
 7-DoF arms (tests/assets/arm6.toml, arm7.toml) after the youbot, measured in the same run.
 
 Targets: LWPR (issue 4): the youbot learning from scratch over 30 trials at >= 50x real time;
-I-SSGPR and local GP regression (issue 12): >= 25x
+LWPR on a 6-DoF arm (issue 13), I-SSGPR and local GP regression (issue 12): >= 25x
 (simulated seconds per wall-clock second). The PID-only loop is timed in the same process, on the
 same trajectory, interleaved with the learning trials, and the ratio of the two is reported:
 the machine is noisy, ratios measured in one run are what to compare.
@@ -68,7 +68,9 @@ def bench(name: str, args) -> None:
         f"{label} ({robot.n_dof} DoF) star {args.star}, {args.learner}, {args.trials} trials "
         "from scratch"
     )
-    target = 50 if args.learner == "lwpr" else 25
+    # LWPR on the youbot: issue 4's 50x; the GP learners (issue 12) and LWPR on a 6-DoF arm
+    # (issue 13): 25x.
+    target = 50 if args.learner == "lwpr" and name == "youbot" else 25
     print(f"  learning loop: {learn_rt:.0f}x real time (target >= {target}x)")
     print(f"  PID-only loop: {pid_rt:.0f}x real time (same run, interleaved)")
     print(f"  ratio learning / PID-only speed: {learn_rt / pid_rt:.2f}")
