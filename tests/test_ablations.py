@@ -15,8 +15,8 @@ from interrobot.experiments.store import Store
 from interrobot.robots import load_robot
 from interrobot.trajectories import states_from_positions
 
-SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
-             n_source_trials=5, planar=True)  # fmt: skip
+from .small_transfer import SMALL
+
 ABLATIONS = ("ablate-true-torques", "ablate-derived-velocities")
 
 

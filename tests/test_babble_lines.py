@@ -22,23 +22,15 @@ from interrobot.learning import BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_spec, star_trajectory
 
-SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
-             n_source_trials=5, planar=True)  # fmt: skip
+from .small_transfer import SMALL, with_small_experience
+
 #: Samples of one babbling line at the 100 Hz control rate.
 PER_LINE = round(LINE_TIME / 0.01)
 
 
-def _with_small_experience(store: Store) -> Store:
-    """The source's "scratch experience" replaced by 50 of its babbling samples (10 per source
-    trial): the maps and their fits are the real ones, without a scratch run to wait for."""
-    d = store.babbling("youbot", 0, True)
-    store.experience = lambda spec: (d.X[:50], d.tau[:50])
-    return store
-
-
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    return _with_small_experience(Store(tmp_path_factory.mktemp("babble_lines")))
+    return with_small_experience(Store(tmp_path_factory.mktemp("babble_lines")))
 
 
 def _spec(init: str) -> RunSpec:

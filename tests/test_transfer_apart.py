@@ -15,18 +15,12 @@ from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
 from interrobot.storage import json_text
 
-SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
-             n_source_trials=5, planar=True)  # fmt: skip
+from .small_transfer import SMALL, with_small_experience
 
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    # The source's "scratch experience": 50 of its babbling samples (10 per source trial), so the
-    # maps and their fits are the real ones without a scratch run to wait for.
-    st = Store(tmp_path_factory.mktemp("apart"))
-    d = st.babbling("youbot", 0, True)
-    st.experience = lambda spec: (d.X[:50], d.tau[:50])
-    return st
+    return with_small_experience(Store(tmp_path_factory.mktemp("apart")))
 
 
 def _learner():

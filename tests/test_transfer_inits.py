@@ -14,9 +14,7 @@ from interrobot.experiments.store import Store
 from interrobot.experiments.suite.e6 import meets_goal, summary
 
 from .records import record as _rec
-
-SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
-             n_source_trials=5, planar=True)  # fmt: skip
+from .small_transfer import SMALL
 
 
 @pytest.fixture(scope="module")

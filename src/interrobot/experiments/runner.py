@@ -63,8 +63,8 @@ def _execute(root: str, task: Task, cards: tuple = ()) -> list[tuple]:
     kind, args = task
     ours = _grid_warnings()
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ours[0])
-        warnings.simplefilter("always", ours[1])
+        for category in ours:
+            warnings.simplefilter("always", category)
         with threadpool_limits(1):  # one BLAS thread: same numbers however the work is spread
             store = Store(root)
             if kind == "babble":

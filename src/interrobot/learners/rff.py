@@ -174,9 +174,9 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         n_samples_seen_: Number of samples learned.
     """
 
-    _fitted_attribute = "w_"
-    _file_versions_read = (1, 2)  # present once fitted (see _gp.KernelEstimatorMixin)
+    _fitted_attribute = "w_"  # present once fitted (see _gp.KernelEstimatorMixin)
     _file_format, _file_version = FILE_FORMAT, FILE_VERSION
+    _file_versions_read = (1, 2)
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
