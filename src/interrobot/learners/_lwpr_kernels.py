@@ -1132,6 +1132,15 @@ def update_predict(
     return done
 
 
+@_jit_inline
+def _row_sq(A):
+    """Squared norm of the one row of A (NaN if it has one)."""
+    s = 0.0
+    for j in range(A.shape[1]):
+        s += A[0, j] * A[0, j]
+    return s
+
+
 XP_FAR = -4  # update_predict_checked: x_next is not certainly in range (nothing done)
 CHECK_SCALE = -5  # update_predict_checked: x or y is not certainly in range (nothing done)
 
@@ -1145,18 +1154,9 @@ def update_predict_checked(
     in NumPy (three calls' overhead per control period): XP_FAR if |x_next|^2 is not <= lim2_x
     (NaN included), CHECK_SCALE if |x|^2 or |y|^2 is not within its limit; in both cases nothing
     has been done and the caller takes the general path."""
-    s = 0.0
-    for j in range(Xp.shape[1]):
-        s += Xp[0, j] * Xp[0, j]
-    if not s <= lim2_x:
+    if not _row_sq(Xp) <= lim2_x:
         return XP_FAR
-    sx = 0.0
-    for j in range(X.shape[1]):
-        sx += X[0, j] * X[0, j]
-    sy = 0.0
-    for j in range(Y.shape[1]):
-        sy += Y[0, j] * Y[0, j]
-    if not (sx <= lim2_x and sy <= lim2_y):
+    if not (_row_sq(X) <= lim2_x and _row_sq(Y) <= lim2_y):
         return CHECK_SCALE
     return update_predict(
         X, Y, Xp, Yp, fprm, norm_in, norm_out, init_M, init_D, init_alpha, gstat, n_rf, n_pruned,
