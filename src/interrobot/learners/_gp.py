@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+import zipfile
 from typing import Any
 
 import numpy as np
@@ -86,7 +87,61 @@ def all_finite(a):  # pragma: no cover - compiled
     return True
 
 
+@njit(cache=True, nogil=True)
+def all_within(a, lim):  # pragma: no cover - compiled
+    """Every a[i] finite and |a[i]| <= lim[i] (1-D a and lim)."""
+    for i in range(a.shape[0]):
+        v = a[i]
+        if not (math.isfinite(v) and abs(v) <= lim[i]):
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def all_near(a, centre, lim):  # pragma: no cover - compiled
+    """Every a[i] finite and |a[i] - centre[i]| <= lim[i] (1-D arrays)."""
+    for i in range(a.shape[0]):
+        v = a[i]
+        if not (math.isfinite(v) and abs(v - centre[i]) <= lim[i]):
+            return False
+    return True
+
+
 # ----------------------------------------------------------------------------- checks
+
+#: Largest |x| / norm_in and |y| / output scale the GP learners accept, as LWPR's MAX_SCALE: the
+#: kernels square such values (and the first batch's standard deviation squares y), and a square
+#: overflows at 1.3e154 (before: a first batch with y near 1e154 gave NaN predictions).
+MAX_SCALE = 1e100
+
+
+def check_scale(est, data: np.ndarray, scale: np.ndarray, what: str, scale_name: str) -> None:
+    """Refuse a finite value of ``data`` (n, k) beyond MAX_SCALE x ``scale`` (k,) in one line
+    naming the column, as LWPR does; non-finite values are left to the finiteness checks."""
+    if data.size == 0:
+        return
+    with np.errstate(invalid="ignore"):
+        peak = np.abs(data).max(axis=0)
+        bad = np.flatnonzero(np.isfinite(peak) & (peak > MAX_SCALE * scale))
+    if bad.size:
+        j = int(bad[0])
+        setting = "norm_in" if what.startswith("X") else "norm_out"
+        raise InvalidInputError(
+            f"{what} column {j} has a value of magnitude {peak[j]:.3g}, beyond what "
+            f"{type(est).__name__} can learn ({MAX_SCALE:g} x {scale_name}[{j}] = "
+            f"{MAX_SCALE * scale[j]:.3g}): rescale it or set {setting}"
+        )
+
+
+def refuse_sample(est, x: np.ndarray, y: np.ndarray | None) -> None:
+    """The error for one sample a kernel refused: x or y - y_mean_ out of range
+    (:func:`check_scale`), else not finite."""
+    check_scale(est, np.reshape(x, (1, -1)), est.norm_in_, "X", "norm_in")
+    if y is not None:
+        dev = np.reshape(y, (1, -1)) - est.y_mean_
+        check_scale(est, dev, est.y_scale_, "y - y_mean_", "y_scale_")
+        raise InvalidInputError("X and y must be finite (no NaN or inf)")
+    raise InvalidInputError("X must be finite (no NaN or inf)")
 
 
 def validate_xy(est, X, y, reset: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -318,6 +373,12 @@ class KernelEstimatorMixin:
                 }
         except (KeyError, ValueError, OSError) as exc:
             raise InvalidInputError(f"{where!r} is not an {fmt} file: {exc}") from None
+        except EOFError:  # np.load of an empty file
+            raise InvalidInputError(f"{where!r} is not an {fmt} file: it is empty") from None
+        except zipfile.BadZipFile as exc:  # truncated, or a member's CRC does not match
+            raise InvalidInputError(
+                f"{where!r} is not an {fmt} file: not a complete .npz archive ({exc})"
+            ) from None
         if meta.get("format") != fmt or meta.get("version") not in versions:
             wanted = " or ".join(map(str, versions))
             raise InvalidInputError(f"{where!r} is not an {fmt} file of version {wanted}")

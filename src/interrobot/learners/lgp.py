@@ -62,7 +62,6 @@ _INITIAL_CAPACITY = 8
 # Learned arrays with a leading model index (only the first n_models_ are saved).
 _MODEL_ARRAYS = ("C", "Csum", "cnt", "U", "Y", "R", "alpha")
 _FITTED_ARRAYS = ("y_mean_", "y_scale_", "norm_in_", "length_scale_")
-_BAD_DATA = -1
 
 
 @njit(cache=True, nogil=True)
@@ -139,17 +138,17 @@ def _insert(u, yn, sf2, sn2, w_gen, C, Csum, cnt, U, Y, R, alpha, nm, tmp, gtmp)
 
 @njit(cache=True, nogil=True)
 def _fit_batch(
-    X, Yr, start, inv_scale, y_mean, y_scale, sf2, sn2, w_gen, C, Csum, cnt, U, Y, R, alpha, nm,
-    u, yn, tmp, gtmp,
+    X, Yr, start, xlim, ylim, inv_scale, y_mean, y_scale, sf2, sn2, w_gen, C, Csum, cnt, U, Y, R,
+    alpha, nm, u, yn, tmp, gtmp,
 ):  # pragma: no cover - compiled
     """Samples start.. of X (raw) into the models, in order. Returns the number of samples done
-    when it stops for more capacity, len(X) when finished, or _BAD_DATA (nothing of that sample
-    learned) for non-finite data."""
+    when it stops for more capacity, len(X) when finished, or -1 - t for a sample t with
+    non-finite data or data beyond xlim, ylim (nothing of it learned)."""
     n_in = X.shape[1]
     n_out = Yr.shape[1]
     for t in range(start, X.shape[0]):
-        if not (_gp.all_finite(X[t]) and _gp.all_finite(Yr[t])):
-            return -1
+        if not (_gp.all_within(X[t], xlim) and _gp.all_near(Yr[t], y_mean, ylim)):
+            return -1 - t
         for i in range(n_in):
             u[i] = X[t, i] * inv_scale[i]
         for o in range(n_out):
@@ -161,11 +160,12 @@ def _fit_batch(
 
 @njit(cache=True, nogil=True)
 def _predict(
-    x, inv_scale, y_mean, y_scale, sf2, sn2, n_pred, C, cnt, U, R, alpha, nm, want_var,
+    x, xlim, inv_scale, y_mean, y_scale, sf2, sn2, n_pred, C, cnt, U, R, alpha, nm, want_var,
     u, d2s, sel, tmp, out, var_out,
 ):  # pragma: no cover - compiled
-    """Blended prediction at one raw x into out (and var_out). Returns 1 on non-finite x."""
-    if not _gp.all_finite(x):
+    """Blended prediction at one raw x into out (and var_out). Returns 1 on non-finite x or
+    one beyond xlim."""
+    if not _gp.all_within(x, xlim):
         return 1
     n_in = x.shape[0]
     n_out = out.shape[0]
@@ -341,7 +341,11 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         X2, y = _gp.validate_xy(self, X, y, reset=first)
         Y2 = np.ascontiguousarray(y.reshape(len(X2), -1))
         if first:
-            self._initialize(X2, Y2, y.ndim == 1)
+            try:
+                self._initialize(X2, Y2, y.ndim == 1)
+            except InvalidInputError:
+                self.reset()  # as unfitted as before the call (validate_data set n_features_in_)
+                raise
             if not self.keep_first_batch and len(X2) >= self.n_opt_min:
                 return self  # pre-training data: the kernel only, no local models
         elif Y2.shape[1] != self.n_outputs_:
@@ -369,8 +373,9 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         done = 0
         while True:
             done = _fit_batch(X2, Y2, done, *self._k_fit)
-            if done == _BAD_DATA:
-                raise InvalidInputError("X and y must be finite (no NaN or inf)")
+            if done < 0:
+                self.n_samples_seen_ += -1 - done
+                _gp.refuse_sample(self, X2[-1 - done], Y2[-1 - done])
             if done == len(X2):
                 break
             self._grow()
@@ -380,6 +385,9 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         n, n_in = X.shape
         n_out = Y.shape[1]
         norm_in = _gp.positive_vector(self.norm_in, n_in, "norm_in")
+        _gp.check_scale(self, X, norm_in, "X", "norm_in")
+        norm_out = _gp.positive_vector(self.norm_out, n_out, "norm_out")
+        _gp.check_scale(self, Y, norm_out, "y", "norm_out")
         ell = _gp.positive_vector(self.length_scale, n_in, "length_scale")
         sf2, sn2 = float(self.signal_var), float(self.noise_var)
         self.optimized_ = bool(self.optimize) and n >= self.n_opt_min
@@ -393,7 +401,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             )
         else:
             self.y_mean_ = np.zeros(n_out)
-            self.y_scale_ = _gp.positive_vector(self.norm_out, n_out, "norm_out")
+            self.y_scale_ = norm_out
         self.norm_in_ = norm_in
         self.length_scale_ = ell
         self.signal_var_, self.noise_var_ = sf2, sn2
@@ -463,15 +471,16 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         n_in, n_out, N = self.n_features_in_, self.n_outputs_, self._s_U.shape[1]
         inv_scale = 1.0 / (self.norm_in_ * self.length_scale_)
         models = tuple(getattr(self, "_s_" + name) for name in _MODEL_ARRAYS)
+        xlim = _gp.MAX_SCALE * self.norm_in_
         self._k_fit = (
-            inv_scale, self.y_mean_, self.y_scale_, self.signal_var_, self.noise_var_,
+            xlim, _gp.MAX_SCALE * self.y_scale_, inv_scale, self.y_mean_, self.y_scale_, self.signal_var_, self.noise_var_,
             float(self.w_gen), *models, self._s_nm,
             np.zeros(n_in), np.zeros(n_out), np.zeros(N), np.zeros(N),
         )
         cap = self._s_C.shape[0]
         C, _, cnt, U, _, R, alpha = models
         self._k_pred = (
-            inv_scale, self.y_mean_, self.y_scale_, self.signal_var_, self.noise_var_,
+            xlim, inv_scale, self.y_mean_, self.y_scale_, self.signal_var_, self.noise_var_,
             int(self.n_predict), C, cnt, U, R, alpha, self._s_nm,
         )
         # Scratch of _predict: u, squared distances (cap), selected models, 2N floats.
@@ -492,6 +501,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         """
         self._check_fitted()
         X2 = _gp.validate_x(self, X)
+        _gp.check_scale(self, X2, self.norm_in_, "X", "norm_in")
         mean = np.empty((len(X2), self.n_outputs_))
         var = np.empty_like(mean)
         for i in range(len(X2)):
@@ -514,7 +524,7 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             )
         out = np.empty(self.n_outputs_)
         if _predict(x, *k, False, *self._k_scratch, out, self._k_novar):
-            raise InvalidInputError("X must be finite (no NaN or inf)")
+            _gp.refuse_sample(self, x, None)
         return out
 
     # ------------------------------------------------------------ save and load

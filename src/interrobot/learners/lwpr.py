@@ -591,6 +591,10 @@ class LWPR(RegressorMixin, BaseEstimator):
         if y is None:
             raise InvalidInputError("LWPR requires y to be passed, but the target y is None")
         X2, one = self._check_x(X)
+        if X2.shape[0] == 0:
+            raise InvalidInputError(
+                f"X has 0 sample(s) (shape={X2.shape}) while a minimum of 1 is required."
+            )
         Y = _as_float_array(y, "y")
         if one:
             if Y.ndim > 1:

@@ -84,8 +84,8 @@ def _features(x, inv_norm, omega, scale, phi):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _predict(x, inv_norm, omega, scale, w, y_mean, y_scale, phi, out):  # pragma: no cover
-    if not _gp.all_finite(x):
+def _predict(x, xlim, inv_norm, omega, scale, w, y_mean, y_scale, phi, out):  # pragma: no cover
+    if not _gp.all_within(x, xlim):
         return 1
     _features(x, inv_norm, omega, scale, phi)
     m, n_out = w.shape
@@ -99,12 +99,13 @@ def _predict(x, inv_norm, omega, scale, w, y_mean, y_scale, phi, out):  # pragma
 
 @njit(cache=True, nogil=True)
 def _update(
-    x, y, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi, v, g, e
+    x, y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi,
+    v, g, e,
 ):  # pragma: no cover - compiled
     """One sample: R ← chol(λRᵀR + φφᵀ), w ← w + A⁻¹φ (y − φᵀw), with A the updated matrix
     (exact for any λ: λb + φy = (A − φφᵀ)w + φy); y_sq ← λ y_sq + yₙ², n_eff ← λ n_eff + 1
-    (unless n_eff < 0: not kept). Returns 1 on non-finite data."""
-    if not (_gp.all_finite(x) and _gp.all_finite(y)):
+    (unless n_eff < 0: not kept). Returns 1 on non-finite data or beyond xlim, ylim."""
+    if not (_gp.all_within(x, xlim) and _gp.all_near(y, y_mean, ylim)):
         return 1
     _features(x, inv_norm, omega, scale, phi)
     m, n_out = w.shape
@@ -249,7 +250,11 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         X2, y = _gp.validate_xy(self, X, y, reset=first)
         Y2 = y.reshape(len(X2), -1)
         if first:
-            self._initialize(X2, Y2, y.ndim == 1)
+            try:
+                self._initialize(X2, Y2, y.ndim == 1)
+            except InvalidInputError:
+                self.reset()  # as unfitted as before the call (validate_data set n_features_in_)
+                raise
             return self
         if Y2.shape[1] != self.n_outputs_:
             raise InvalidInputError(
@@ -276,13 +281,16 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
 
     def _update_checked(self, x: np.ndarray, y: np.ndarray) -> None:
         if _update(x, y, *self._k_args, self._k_v, self._k_g, self._k_e):
-            raise InvalidInputError("X and y must be finite (no NaN or inf)")
+            _gp.refuse_sample(self, x, y)
         self.n_samples_seen_ += 1
 
     def _initialize(self, X: np.ndarray, Y: np.ndarray, y_1d: bool) -> None:
         n, n_in = X.shape
         n_out = Y.shape[1]
         norm_in = _gp.positive_vector(self.norm_in, n_in, "norm_in")
+        _gp.check_scale(self, X, norm_in, "X", "norm_in")
+        norm_out = _gp.positive_vector(self.norm_out, n_out, "norm_out")
+        _gp.check_scale(self, Y, norm_out, "y", "norm_out")
         ell = _gp.positive_vector(self.length_scale, n_in, "length_scale")
         sf2, sn2 = float(self.signal_var), float(self.noise_var)
         Z = X / norm_in
@@ -300,7 +308,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             )
         else:
             self.y_mean_ = np.zeros(n_out)
-            self.y_scale_ = _gp.positive_vector(self.norm_out, n_out, "norm_out")
+            self.y_scale_ = norm_out
             Yn = Y / self.y_scale_
         self.norm_in_ = norm_in
         self.length_scale_ = ell
@@ -341,7 +349,10 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         self._k_v = np.zeros(m)
         self._k_g = np.zeros(m)
         self._k_e = np.zeros(self.n_outputs_)
+        self._k_xlim = _gp.MAX_SCALE * self.norm_in_
         self._k_args = (
+            self._k_xlim,
+            _gp.MAX_SCALE * self.y_scale_,
             self._k_inv_norm,
             self.omega_,
             scale,
@@ -355,6 +366,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             self._k_phi,
         )
         self._k_pred = (
+            self._k_xlim,
             self._k_inv_norm,
             self.omega_,
             scale,
@@ -374,6 +386,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         """
         self._check_fitted()
         X2 = _gp.validate_x(self, X)
+        _gp.check_scale(self, X2, self.norm_in_, "X", "norm_in")
         Phi = self._phi(X2 / self.norm_in_)
         mean = self.y_mean_ + self.y_scale_ * (Phi @ self.w_)
         if return_std:
@@ -413,7 +426,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             )
         out = np.empty(self.n_outputs_)
         if _predict(x, *k, out):
-            raise InvalidInputError("X must be finite (no NaN or inf)")
+            _gp.refuse_sample(self, x, None)
         return out
 
     # ------------------------------------------------------------ save and load

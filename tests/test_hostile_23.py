@@ -1,0 +1,126 @@
+"""Hostile input of issue 23 (hardening II), the library's and the command line's: every case
+ends in one line naming the bad value and what was expected, or gives the right result."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.learners.lgp import LocalGPR
+from interrobot.learners.lwpr import LWPR
+from interrobot.learners.rff import ISSGPR
+
+
+def _one_line(exc: pytest.ExceptionInfo) -> str:
+    msg = str(exc.value)
+    assert "\n" not in msg, msg
+    return msg
+
+
+def _xy(n: int = 150) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((n, 2))
+    return X, np.sin(X[:, 0]) + 0.5 * X[:, 1]
+
+
+# ------------------------------------------------- item 1: the GP learners' files and ranges
+
+GP_LEARNERS = {"issgpr": (ISSGPR, "interrobot-issgpr"), "lgp": (LocalGPR, "interrobot-lgp")}
+
+
+@pytest.fixture(scope="module", params=list(GP_LEARNERS))
+def gp_saved(request, tmp_path_factory):
+    cls, fmt = GP_LEARNERS[request.param]
+    path = tmp_path_factory.mktemp(request.param) / "model.npz"
+    cls().fit(*_xy(60)).save(path)
+    return cls, fmt, path
+
+
+def test_gp_load_of_empty_or_truncated_file_is_invalid_input(tmp_path, gp_saved):
+    cls, fmt, path = gp_saved
+    data = path.read_bytes()
+    for n in (0, 1, 10, 100, len(data) // 2, len(data) - 22, len(data) - 1):
+        bad = tmp_path / f"cut{n}.npz"
+        bad.write_bytes(data[:n])
+        with pytest.raises(InvalidInputError) as exc:
+            cls.load(bad)
+        msg = _one_line(exc)
+        assert msg.startswith(f"{str(bad)!r} is not an {fmt} file: "), msg
+    cls.load(path)  # the intact file still loads
+
+
+def test_gp_load_of_flipped_member_byte_is_invalid_input(tmp_path, gp_saved):
+    cls, fmt, path = gp_saved
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF  # inside a stored member: its CRC-32 no longer matches
+    bad = tmp_path / "flip.npz"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(InvalidInputError) as exc:
+        cls.load(bad)
+    assert _one_line(exc).startswith(f"{str(bad)!r} is not an {fmt} file: ")
+
+
+def test_lwpr_partial_fit_of_no_rows_is_invalid_input():
+    for y in (np.zeros(0), np.zeros((0, 1))):
+        model = LWPR()
+        with pytest.raises(InvalidInputError) as exc:
+            model.partial_fit(np.zeros((0, 2)), y)
+        assert _one_line(exc) == (
+            "X has 0 sample(s) (shape=(0, 2)) while a minimum of 1 is required."
+        )
+        assert not hasattr(model, "n_features_in_")
+
+
+@pytest.mark.parametrize("scale", [1e154, 1e200, 1e300])
+@pytest.mark.parametrize("n", [20, 150])  # from scratch, and optimised on the first batch
+@pytest.mark.parametrize("name", list(GP_LEARNERS))
+def test_gp_first_batch_beyond_range_is_refused(name, n, scale):
+    cls = GP_LEARNERS[name][0]
+    X, y = _xy(n)
+    for XX, yy, what, setting in ((X, y * scale, "y", "norm_out"), (X * scale, y, "X", "norm_in")):
+        model = cls()
+        with pytest.raises(InvalidInputError) as exc:
+            model.fit(XX, yy)
+        peak = np.abs(yy).max() if what == "y" else np.abs(XX[:, 0]).max()
+        assert _one_line(exc) == (
+            f"{what} column 0 has a value of magnitude {peak:.3g}, beyond what "
+            f"{cls.__name__} can learn (1e+100 x {setting}[0] = 1e+100): rescale it or "
+            f"set {setting}"
+        )
+        with pytest.raises(NotFittedError):  # as unfitted as before
+            model.predict(X)
+
+
+@pytest.mark.parametrize("name", list(GP_LEARNERS))
+def test_gp_updates_and_predictions_beyond_range_are_refused_and_change_nothing(name):
+    cls = GP_LEARNERS[name][0]
+    X, y = _xy(150)
+    model = cls().fit(X, y)
+    seen = model.n_samples_seen_
+    big = X[:3].copy()
+    big[1, 1] = 3e200
+    for call in (
+        lambda: model.partial_fit(big, y[:3]),
+        lambda: model.update_one(big[1], y[1:2]),
+        lambda: model.predict(big),
+        lambda: model.predict_one(big[1]),
+    ):
+        with pytest.raises(InvalidInputError) as exc:
+            call()
+        assert _one_line(exc).startswith("X column 1 has a value of magnitude 3e+200, beyond")
+    with pytest.raises(InvalidInputError) as exc:
+        model.update_one(X[0], np.array([1e160]))
+    msg = _one_line(exc)
+    assert msg.startswith("y - y_mean_ column 0 has a value of magnitude 1e+160, beyond what "
+                          f"{cls.__name__} can learn (1e+100 x y_scale_[0] = "), msg
+    assert msg.endswith("): rescale it or set norm_out")
+    # partial_fit learned the sample before the refused one (rows are learned in order), the
+    # rest changed nothing; the predictions are finite.
+    assert model.n_samples_seen_ == seen + 1
+    assert np.all(np.isfinite(model.predict(X[:5])))
+    with pytest.raises(InvalidInputError, match=r"^X and y must be finite \(no NaN or inf\)$"):
+        model.update_one(X[0], np.array([np.nan]))
+    fresh = cls().fit(X, y)
+    fresh.partial_fit(X[:1], y[:1])
+    np.testing.assert_array_equal(model.predict(X[:5]), fresh.predict(X[:5]))
