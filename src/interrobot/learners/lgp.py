@@ -473,7 +473,8 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         models = tuple(getattr(self, "_s_" + name) for name in _MODEL_ARRAYS)
         xlim = _gp.MAX_SCALE * self.norm_in_
         self._k_fit = (
-            xlim, _gp.MAX_SCALE * self.y_scale_, inv_scale, self.y_mean_, self.y_scale_, self.signal_var_, self.noise_var_,
+            xlim, _gp.MAX_SCALE * self.y_scale_, inv_scale, self.y_mean_, self.y_scale_,
+            self.signal_var_, self.noise_var_,
             float(self.w_gen), *models, self._s_nm,
             np.zeros(n_in), np.zeros(n_out), np.zeros(N), np.zeros(N),
         )
