@@ -124,3 +124,47 @@ def test_gp_updates_and_predictions_beyond_range_are_refused_and_change_nothing(
     fresh = cls().fit(X, y)
     fresh.partial_fit(X[:1], y[:1])
     np.testing.assert_array_equal(model.predict(X[:5]), fresh.predict(X[:5]))
+
+
+# ------------------------------------------- item 2: the transfer maps' constant-column rule
+
+
+def _linear_pair(n: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """Source rows and target rows that are one known affine map of them (8 -> 8 columns)."""
+    rng = np.random.default_rng(3)
+    Xs = rng.standard_normal((n, 8)) @ rng.standard_normal((8, 8))
+    A = rng.standard_normal((8, 8))
+    return Xs, Xs @ A + rng.standard_normal(8)
+
+
+@pytest.mark.parametrize("name", ["pa", "lpa", "ridge", "opa", "grouped"])
+@pytest.mark.parametrize("scale", [1e-12, 1e12])
+@pytest.mark.parametrize("which", ["both", "source", "target"])
+def test_transfer_map_is_scale_free(name, scale, which):
+    from interrobot.transfer import MAPS, normalised_mse
+
+    Xs, Xt = _linear_pair()
+    cs = scale if which in ("both", "source") else 1.0
+    ct = scale if which in ("both", "target") else 1.0
+    ref = MAPS.get(name).factory(8, 0).fit(Xs[:300], Xt[:300])
+    scaled = MAPS.get(name).factory(8, 0).fit(Xs[:300] * cs, Xt[:300] * ct)
+    want = ref.transform(Xs[300:])
+    got = scaled.transform(Xs[300:] * cs) / ct
+    err_ref = normalised_mse(Xt[300:], want)
+    err = normalised_mse(Xt[300:] * ct, got * ct)
+    # the same map, to round-off: held-out rows and the reported error agree with scale 1's
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+    np.testing.assert_allclose(err, err_ref, rtol=1e-4, atol=1e-9)
+    if name in ("pa", "lpa"):  # an affine relation of full rank: PCA + PA recovers it
+        assert err_ref.max() < 1e-12, err_ref
+
+
+def test_normalised_mse_of_tiny_columns_is_relative():
+    from interrobot.transfer import normalised_mse
+
+    rng = np.random.default_rng(0)
+    truth = rng.standard_normal((100, 2)) * 1e-12
+    mean_only = np.broadcast_to(truth.mean(axis=0), truth.shape)
+    np.testing.assert_allclose(normalised_mse(truth, mean_only), [1.0, 1.0])
+    constant = np.full((100, 1), 0.3) + np.array([0.0, 1e-17] * 50)[:, None]
+    np.testing.assert_allclose(normalised_mse(constant, constant + 1e-3), [1e-6])

@@ -19,7 +19,9 @@ from sklearn.base import BaseEstimator
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.registry import Registry
 
-# A column whose standard deviation is below this fraction of max(1, |mean|) is treated as constant.
+# A column whose standard deviation is at most this fraction of its largest |value| is treated as
+# constant: its spread is round-off of one value. Relative to the column's own magnitude, so the
+# rule is the same in any unit (an absolute floor made columns scaled x1e-12 "constant").
 CONSTANT_RTOL = 1e-10
 # Largest |value| accepted: the maps square their inputs (variances, covariances), and a square
 # overflows at 1.3e154; real robot data are below 1e4.
@@ -88,6 +90,12 @@ def check_pair(X_source, X_target) -> tuple[np.ndarray, np.ndarray]:
     return Xs, Xt
 
 
+def constant_columns(X: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """(D,) True where column ``std`` is at most CONSTANT_RTOL x the column's largest |value|
+    (an all-zero column included): scale-free, the same for X and X x c for any c > 0."""
+    return std <= CONSTANT_RTOL * np.abs(X).max(axis=0)
+
+
 def resolve_latent_dim(latent_dim, n_source: int, n_target: int) -> int:
     """Check ``latent_dim`` against both domains; ``None`` means ``min(n_source, n_target)``."""
     high = min(n_source, n_target)
@@ -108,17 +116,17 @@ def resolve_latent_dim(latent_dim, n_source: int, n_target: int) -> int:
 class Standardizer:
     """Per-column centring and (optionally) scaling to unit variance, with a constant-column rule.
 
-    A column is constant when its standard deviation is at most
-    ``CONSTANT_RTOL * max(1, |mean|)``. Constant columns are divided by 1 instead of their
-    (near-zero) spread, so they never blow up noise; :meth:`transform` sets them to exactly 0
-    (they carry no information about the relation) and :meth:`inverse_transform` returns exactly
-    their training mean.
+    A column is constant when its standard deviation is at most ``CONSTANT_RTOL`` times its
+    largest magnitude (:func:`constant_columns`, scale-free). Constant columns are divided by 1
+    instead of their (near-zero) spread, so they never blow up noise; :meth:`transform` sets them
+    to exactly 0 (they carry no information about the relation) and :meth:`inverse_transform`
+    returns exactly their training mean.
     """
 
     def __init__(self, X: np.ndarray, scale: bool = True):
         self.mean = X.mean(axis=0)  # (D,)
         std = X.std(axis=0)
-        self.constant = std <= CONSTANT_RTOL * np.maximum(1.0, np.abs(self.mean))
+        self.constant = constant_columns(X, std)
         self.scale = np.where(self.constant, 1.0, std) if scale else np.ones_like(std)
 
     def transform(self, X: np.ndarray) -> np.ndarray:
@@ -136,9 +144,8 @@ def normalised_squared_errors(X_true: np.ndarray, X_pred: np.ndarray) -> np.ndar
     """Squared errors (n, D), each divided by its column's variance in ``X_true`` (1 for a
     (near-)constant column, see :class:`Standardizer`). Their column means are
     :func:`normalised_mse`."""
-    mean = X_true.mean(axis=0)
     var = X_true.var(axis=0)
-    constant = np.sqrt(var) <= CONSTANT_RTOL * np.maximum(1.0, np.abs(mean))
+    constant = constant_columns(X_true, np.sqrt(var))
     return (X_true - X_pred) ** 2 / np.where(constant, 1.0, var)
 
 
