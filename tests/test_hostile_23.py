@@ -3,6 +3,9 @@ ends in one line naming the bad value and what was expected, or gives the right 
 
 from __future__ import annotations
 
+import os
+import shutil
+
 import numpy as np
 import pytest
 
@@ -10,6 +13,8 @@ from interrobot.exceptions import InvalidInputError, NotFittedError
 from interrobot.learners.lgp import LocalGPR
 from interrobot.learners.lwpr import LWPR
 from interrobot.learners.rff import ISSGPR
+
+from .test_hostile_cli import TRANSFER, _ours, _refused, _usage
 
 
 def _one_line(exc: pytest.ExceptionInfo) -> str:
@@ -168,3 +173,82 @@ def test_normalised_mse_of_tiny_columns_is_relative():
     np.testing.assert_allclose(normalised_mse(truth, mean_only), [1.0, 1.0])
     constant = np.full((100, 1), 0.3) + np.array([0.0, 1e-17] * 50)[:, None]
     np.testing.assert_allclose(normalised_mse(constant, constant + 1e-3), [1e-6])
+
+
+# ------------------------------------------------ items 3, 4: ignored options, card names
+
+ASSETS = os.path.join(os.path.dirname(__file__), "assets")
+
+
+def _card(folder, body: str, file_name: str = "card.toml") -> str:
+    shutil.copy(os.path.join(ASSETS, "arm6.xml"), folder / "arm6.xml")
+    path = folder / file_name
+    path.write_text('mjcf = "arm6.xml"\nee_site = "tool"\n' + body)
+    return str(path)
+
+
+IGNORED = [
+    (["learn", "planar2", "--trials", "5", "--learner", "lwpr:init_D=1,init_D=2"],
+     _usage("learn", "argument --learner: learner 'lwpr:init_D=1,init_D=2': setting 'init_D' "
+            "is given twice; give each setting once")),
+    (["reproduce", "--learner", "lgp:w_gen=0.5,max_local=10,w_gen=0.7"],
+     _usage("reproduce", "argument --learner: learner 'lgp:w_gen=0.5,max_local=10,w_gen=0.7': "
+            "setting 'w_gen' is given twice; give each setting once")),
+    ([*TRANSFER, "--map", "pa", "--method", "transfer-ridge-s0.3"],
+     _ours("--map pa and --method transfer-ridge-s0.3: a method sets its own map; give one")),
+    ([*TRANSFER, "--map", "lpa", "--method", "transfer-ridge-s0.3"],
+     _ours("--map lpa and --method transfer-ridge-s0.3: a method sets its own map; give one")),
+    *(
+        (["reproduce", *quick, option, value], _ours(
+            f"{option} {value} applies only to --target's grid (the experiments set their own "
+            "robots and stars): give --target CARD or drop it"))
+        for quick in (["--quick"], [], ["E2"])
+        for option, value in (("--star", "2"), ("--source", "pincher"))
+    ),
+]
+
+
+@pytest.mark.parametrize("argv, message", IGNORED, ids=[" ".join(a) for a, _ in IGNORED])
+def test_ignored_options_are_refused(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _refused(argv, message, capsys, tmp_path)
+
+
+STAR = "\n[stars.{}]\ncenter = [0.3, 0.0, 0.4]\nray_length = 0.05\n"
+
+
+@pytest.mark.parametrize(
+    "body, file_name, message",
+    [
+        (STAR.format(3), "card.toml",
+         " [stars.3]: unknown star '3'; a card has stars 1 and 2 (a missing one is placed "
+         "automatically)"),
+        (STAR.format("one"), "card.toml",
+         " [stars.one]: unknown star 'one'; a card has stars 1 and 2 (a missing one is placed "
+         "automatically)"),
+        *(
+            (f"name = {name!r}\n".replace("'", '"'), "card.toml",
+             f": name {name!r} is not a safe name: expected 1-64 letters, digits, '_', '.' or "
+             "'-', starting with a letter or digit, without '..'")
+            for name in ("../../evil", "a/b", "", "-x", ".hidden", "a..b", "a b", "x" * 65,
+                         "ok\\n", "é")
+        ),
+        ("", "-arm.toml", ": name '-arm' (the card's file name; set name = \"...\") is not a "
+         "safe name: expected 1-64 letters, digits, '_', '.' or '-', starting with a letter or "
+         "digit, without '..'"),
+    ],
+)
+def test_card_unknown_star_and_unsafe_name_refused(tmp_path, capsys, monkeypatch, body,
+                                                   file_name, message):
+    monkeypatch.chdir(tmp_path)
+    card = _card(tmp_path, body, file_name)
+    where = f"robot card {os.path.abspath(card)!r}"
+    _refused(["track", card, "--out", "out"], _ours(where + message), capsys, tmp_path)
+
+
+def test_safe_card_names_are_accepted(tmp_path):
+    from interrobot.robots.card import load_card
+
+    for name in ("arm6", "My_arm-2.v1", "7"):
+        card = _card(tmp_path, f'name = "{name}"\n', f"{name}.toml")
+        assert load_card(card).name == name

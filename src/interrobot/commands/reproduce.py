@@ -54,7 +54,7 @@ def add_parser(sub) -> None:
         "with this robot (a card path or a robot name) as target",
     )
     p.add_argument(
-        "--source", default="youbot", help="source robot of --target's grid (default youbot)"
+        "--source", default=None, help="source robot of --target's grid (default youbot)"
     )
     p.add_argument(
         "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
@@ -99,8 +99,9 @@ def run(args: argparse.Namespace) -> int:
         if args.experiments or args.quick:
             raise InvalidParameterError("--target runs its own grid: give no experiments/--quick")
         stars = (args.star,) if args.star else ("1", "2")
-        experiments = [card_experiment(args.target, args.source, stars=stars)]
+        experiments = [card_experiment(args.target, args.source or "youbot", stars=stars)]
     else:
+        _check_target_only(args)
         experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
         no_quick = [e.name for e in experiments if args.quick and not e.quick_pairs]
         if no_quick:
@@ -146,3 +147,13 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"done in {wall / 60:.1f} min; report: {report}")
     return 0
+
+
+def _check_target_only(args: argparse.Namespace) -> None:
+    """--star and --source shape --target's grid; without it they would be ignored."""
+    for option, value in (("--star", args.star), ("--source", args.source)):
+        if value is not None:
+            raise InvalidParameterError(
+                f"{option} {value} applies only to --target's grid (the experiments set their "
+                "own robots and stars): give --target CARD or drop it"
+            )

@@ -17,6 +17,7 @@ from interrobot.commands._common import (
     latent_dim_type,
     learn_and_report,
 )
+from interrobot.exceptions import InvalidParameterError
 
 
 def add_parser(sub) -> None:
@@ -39,7 +40,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--map",
         choices=MAPS.names(),
-        default="pa",
+        default=None,  # "pa"; None tells an explicit --map from the default (--method conflicts)
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
     from interrobot.experiments.inits import INITS
@@ -67,10 +68,14 @@ def run(args: argparse.Namespace) -> int:
     from interrobot.experiments.runs import RunSpec
 
     check_trials(args)
+    if args.method is not None and args.map is not None:
+        raise InvalidParameterError(
+            f"--map {args.map} and --method {args.method}: a method sets its own map; give one"
+        )
     spec = RunSpec(
         target=args.target,
         star=args.star,
-        init=args.method or f"transfer-{args.map}",
+        init=args.method or f"transfer-{args.map or 'pa'}",
         seed=args.seed,
         source=args.source,
         latent_dim=args.latent_dim,

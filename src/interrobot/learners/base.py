@@ -104,6 +104,10 @@ def parse_variant(name: str) -> tuple[str, dict[str, Any]]:
             raise InvalidParameterError(
                 f"learner {name!r}: expected NAME:param=value[,param=value...], got {item!r}"
             )
+        if key in settings:
+            raise InvalidParameterError(
+                f"learner {name!r}: setting {key!r} is given twice; give each setting once"
+            )
         settings[key] = _setting_value(value)
     return base, dict(sorted(settings.items()))
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import tomllib
 from typing import Any
 
@@ -138,6 +139,8 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
             raise InvalidParameterError(f"{where} lacks {key!r} (required: mjcf, ee_site)")
         if not isinstance(card[key], str) or not card[key]:
             raise InvalidParameterError(f"{where}: {key} must be a non-empty string")
+    name = card.get("name", os.path.splitext(os.path.basename(path))[0])
+    _check_name(name, "name" in card, where)
     mjcf = os.path.join(os.path.dirname(path), card["mjcf"])
     if not os.path.isfile(mjcf):
         raise InvalidModelError(f"{where}: MJCF file {mjcf!r} does not exist")
@@ -145,8 +148,6 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
         xml = f.read()
     assets = collect_assets(mjcf)
     model = load_model(xml, assets, source=f"MJCF file {mjcf!r}")
-    name = card.get("name", os.path.splitext(os.path.basename(path))[0])
-    _check_type(name, str, "name", where)
     convert = card.get("convert_actuators", False)
     _check_type(convert, bool, "convert_actuators", where)
     posture_weight = float(_number(card.get("posture_weight", 0.0), "posture_weight", where))
@@ -221,6 +222,21 @@ def _check_keys(table: Any, valid: tuple[str, ...], where: str) -> None:
         )
 
 
+#: A card's name is part of run keys and store file names: one safe character set, so it can
+#: neither leave a folder ("../x", "a/b") nor start like an option ("-x") or be empty.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def _check_name(name: Any, given: bool, where: str) -> None:
+    _check_type(name, str, "name", where)
+    if SAFE_NAME.fullmatch(name) is None or ".." in name:
+        origin = "" if given else " (the card's file name; set name = \"...\")"
+        raise InvalidParameterError(
+            f"{where}: name {name!r}{origin} is not a safe name: expected 1-64 letters, digits, "
+            "'_', '.' or '-', starting with a letter or digit, without '..'"
+        )
+
+
 def _check_type(v: Any, t: type, key: str, where: str) -> None:
     if not isinstance(v, t):
         raise InvalidParameterError(f"{where}: {key} must be a {t.__name__}, got {v!r}")
@@ -275,6 +291,11 @@ def _stars(table, where: str) -> dict[str, StarSpec]:
     out = {}
     for key, s in table.items():
         w = f"{where} [stars.{key}]"
+        if key not in ("1", "2"):
+            raise InvalidParameterError(
+                f"{w}: unknown star {key!r}; a card has stars 1 and 2 (a missing one is placed "
+                "automatically)"
+            )
         _check_keys(s, STAR_KEYS, w)
         if "center" not in s or "ray_length" not in s:
             raise InvalidParameterError(f"{w} needs center and ray_length")
