@@ -3,13 +3,18 @@ ends in one line naming the bad value and what was expected, or gives the right 
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.exceptions import InterrobotError, InvalidInputError, NotFittedError
+from interrobot.experiments import runner
+from interrobot.experiments.runner import run_grid
+from interrobot.experiments.runs import RunSpec
 from interrobot.learners.lgp import LocalGPR
 from interrobot.learners.lwpr import LWPR
 from interrobot.learners.rff import ISSGPR
@@ -252,3 +257,63 @@ def test_safe_card_names_are_accepted(tmp_path):
     for name in ("arm6", "My_arm-2.v1", "7"):
         card = _card(tmp_path, f'name = "{name}"\n', f"{name}.toml")
         assert load_card(card).name == name
+
+
+# ------------------------------------------------ item 6: a worker killed during a grid
+
+KILL_GRID = [
+    RunSpec(target=t, star=s, init="scratch", n_trials=n)
+    for t, s, n in [("arm3", "1", 2), ("arm3", "2", 2), ("planar2", "1", 2), ("planar2", "2", 2)]
+]
+
+
+def _numbers(record: dict) -> dict:
+    """A run record without its wall-clock times (the only numbers allowed to differ)."""
+    record = json.loads(json.dumps(record))
+    for key in ("init_wall_time", "sha256"):
+        record.pop(key, None)
+    for trial in record["trials"]:
+        trial.pop("wall_time", None)
+    return record
+
+
+@pytest.fixture(scope="module")
+def kill_reference(tmp_path_factory) -> list[dict]:
+    root = tmp_path_factory.mktemp("reference")
+    return [_numbers(r) for r in run_grid(str(root), KILL_GRID, workers=1, progress=False)]
+
+
+def _killing_workers(monkeypatch, tmp_path, most: int) -> str:
+    from tests import kill_once
+
+    kills = tmp_path / "kills"
+    kills.mkdir()
+    monkeypatch.setenv("INTERROBOT_TEST_KILLS", str(kills))
+    monkeypatch.setenv("INTERROBOT_TEST_MAX_KILLS", str(most))
+    monkeypatch.setattr(runner, "_execute", kill_once.execute)
+    return str(kills)
+
+
+@pytest.mark.slow
+def test_killed_worker_tasks_rerun_on_a_fresh_pool(tmp_path, monkeypatch, kill_reference):
+    kills = _killing_workers(monkeypatch, tmp_path, 1)
+    records = run_grid(str(tmp_path / "store"), KILL_GRID, workers=2, progress=False)
+    assert os.listdir(kills) == ["kill0"]  # a worker was killed
+    assert [_numbers(r) for r in records] == kill_reference  # nothing lost, the same numbers
+
+
+@pytest.mark.slow
+def test_worker_killed_twice_ends_in_one_line_and_keeps_finished(tmp_path, monkeypatch,
+                                                                  kill_reference, capsys):
+    kills = _killing_workers(monkeypatch, tmp_path, 2)
+    root = str(tmp_path / "store")
+    with pytest.raises(InterrobotError) as exc:
+        run_grid(root, KILL_GRID, workers=2, progress=False)
+    assert sorted(os.listdir(kills)) == ["kill0", "kill1"]
+    assert re.fullmatch(
+        r"a worker process died abruptly twice \(killed, or out of memory\?\) with \d+ task\(s\) "
+        rf"unfinished; the finished runs are kept in {re.escape(root)}: rerun to continue",
+        _one_line(exc),
+    )
+    records = run_grid(root, KILL_GRID, workers=2, progress=False)  # no kills left: completes
+    assert [_numbers(r) for r in records] == kill_reference

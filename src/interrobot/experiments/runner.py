@@ -192,8 +192,25 @@ def _tick(bar, task: Task) -> None:
 
 def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
     """Tasks on local spawned processes; SIGINT/SIGTERM or an error end them all within
-    seconds (see :mod:`interrobot.experiments.interrupts`)."""
+    seconds (see :mod:`interrobot.experiments.interrupts`). A worker that dies abruptly (SIGKILL,
+    the out-of-memory killer) breaks the pool: its unfinished tasks run once more on a fresh
+    pool (runs are deterministic and write atomically, so nothing is lost or changed); a second
+    break ends the grid in one line, the finished runs kept."""
+    lost = _pool_pass(root, tasks, workers, bar, cards, show)
+    if lost:
+        lost = _pool_pass(root, lost, workers, bar, cards, show)
+    if lost:
+        raise InterrobotError(
+            f"a worker process died abruptly twice (killed, or out of memory?) with {len(lost)} "
+            f"task(s) unfinished; the finished runs are kept in {root}: rerun to continue"
+        )
+
+
+def _pool_pass(root, tasks, workers, bar, cards, show) -> list[Task]:
+    """One pool over ``tasks``; returns the tasks left unfinished if a worker died abruptly
+    (``BrokenProcessPool``), else []."""
     import multiprocessing
+    from concurrent.futures.process import BrokenProcessPool
 
     ctx = multiprocessing.get_context("spawn")  # no forked MuJoCo or numba state
     before = set(multiprocessing.active_children())
@@ -204,21 +221,32 @@ def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
             initializer=worker_init,
             initargs=(os.getpid(),),
         )
+        futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
+        pending = dict(futures)
+
+        def collect(fut) -> None:
+            messages = fut.result()  # re-raise a worker's error here
+            if show is not None:
+                show(messages)
+            _tick(bar, pending.pop(fut))
+
         try:
-            futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
             for fut in as_completed(futures):
-                messages = fut.result()  # re-raise a worker's error here
-                if show is not None:
-                    show(messages)
-                _tick(bar, futures[fut])
-        except BaseException:
+                collect(fut)
+        except BaseException as exc:
             with signals_deferred():
                 # Cancel what has not started, stop without waiting, end the running workers
                 # (a half-done run writes nothing): the children this pool started.
                 pool.shutdown(wait=False, cancel_futures=True)
                 terminate_processes(set(multiprocessing.active_children()) - before)
-            raise
+            if not isinstance(exc, BrokenProcessPool):
+                raise
+            for fut in [f for f in pending if f.done() and not f.cancelled()]:
+                if fut.exception() is None:
+                    collect(fut)  # finished before the break
+            return list(pending.values())
         pool.shutdown(wait=True)
+    return []
 
 
 # Seconds to wait for a Dask scheduler before giving up with an error naming it.
