@@ -7,6 +7,7 @@ import json
 import os
 import re
 import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -317,3 +318,69 @@ def test_worker_killed_twice_ends_in_one_line_and_keeps_finished(tmp_path, monke
     )
     records = run_grid(root, KILL_GRID, workers=2, progress=False)  # no kills left: completes
     assert [_numbers(r) for r in records] == kill_reference
+
+
+# ------------------------------------------------ item 5: a log names the robot that made it
+
+
+@pytest.fixture(scope="module")
+def arm_logs(tmp_path_factory):
+    """Cards armA, armB (the same MJCF: same joints and torque limits), armA edited (same name,
+    other content), armC (other torque limits), and a trial log of armA."""
+    from interrobot.cli import main
+
+    folder = tmp_path_factory.mktemp("arms")
+    cards = {
+        "a": _card(folder, 'name = "armA"\n', "a.toml"),
+        "b": _card(folder, 'name = "armB"\n', "b.toml"),
+        "a2": _card(folder, 'name = "armA"\ndescription = "edited"\n', "a2.toml"),
+        "c": _card(folder, 'name = "armC"\ntorque_limits = 7.0\n', "c.toml"),
+    }
+    assert main(["track", cards["a"], "--out", str(folder / "track")]) == 0
+    return cards, str(folder / "track" / "trial.npz")
+
+
+def test_render_refuses_a_log_of_another_robot_with_as_many_joints(arm_logs, tmp_path,
+                                                                   monkeypatch, capsys):
+    from interrobot.robots import get_spec
+
+    cards, log = arm_logs
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(log, "trial.npz")
+    hashes = {k: get_spec(c).card_hash[:10] for k, c in cards.items()}
+    for other in ("b", "a2"):
+        name = "armB" if other == "b" else "armA"
+        _refused(["render", cards[other], "trial.npz", "--out", "v.mp4"], _ours(
+            f"trial '{tmp_path.name}' was made by 'armA' (card {hashes['a']}), not by "
+            f"'{name}' (card {hashes[other]}): render a log with the robot that made it"),
+            capsys, tmp_path)
+
+
+def test_trial_log_names_its_robot_and_older_logs_are_checked_by_torque_limits(arm_logs, tmp_path):
+    from interrobot.control import TrialLog
+    from interrobot.exceptions import UnverifiedLogWarning
+    from interrobot.render import check_trials
+    from interrobot.robots import get_spec, load_robot
+    from interrobot.storage import load_npz_checked, save_npz_atomic
+
+    cards, path = arm_logs
+    log = TrialLog.load(path)
+    assert (log.robot, log.card_hash) == ("armA", get_spec(cards["a"]).card_hash)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_trials({"t": log}, load_robot(cards["a"]))  # its own robot: no warning
+    arrays = load_npz_checked(path)
+    old = tmp_path / "old.npz"  # as written before logs named their robot
+    save_npz_atomic(old, **{k: v for k, v in arrays.items() if k not in ("robot", "card_hash")})
+    old_log = TrialLog.load(old)
+    assert (old_log.robot, old_log.card_hash) == ("", "")
+    with pytest.warns(UnverifiedLogWarning, match=r"^trial 't' names no robot \(an older log\): "
+                      r"rendered with 'armB', whose joint count and torque limits it matches"):
+        check_trials({"t": old_log}, load_robot(cards["b"]))
+    with pytest.raises(InvalidInputError) as exc:
+        check_trials({"t": old_log}, load_robot(cards["c"]))
+    limits = np.round(log.torque_limits, 6).tolist()
+    assert _one_line(exc) == (
+        f"trial 't' names no robot (an older log) and its torque limits {limits} are not "
+        f"'armC''s {[7.0] * len(limits)}: render it with the robot that made it"
+    )

@@ -69,6 +69,10 @@ class TrialMetrics:
     ff_nonfinite: int = 0
 
 
+# Fields a trial log has had since it names its robot; older logs load without them.
+_NAMED_SINCE = ("robot", "card_hash")
+
+
 @dataclass
 class TrialLog:
     """Everything recorded in one trial, at the control rate.
@@ -83,6 +87,8 @@ class TrialLog:
     torque_limits: [N·m], shape (n,).
     n_done: Periods completed (N unless the simulation diverged).
     message: Why the trial stopped early, or "".
+    robot: Name of the robot that made the trial ("": a log written before logs named it).
+    card_hash: Content hash of its robot card ("": a registry robot, or an older log).
     """
 
     t: np.ndarray
@@ -99,6 +105,8 @@ class TrialLog:
     torque_limits: np.ndarray
     n_done: int
     message: str = ""
+    robot: str = ""
+    card_hash: str = ""
 
     @property
     def diverged(self) -> bool:
@@ -138,11 +146,12 @@ class TrialLog:
         from interrobot.storage import load_npz_checked
 
         names = [f.name for f in fields(cls)]
-        kw = load_npz_checked(path, names)
+        kw = load_npz_checked(path, [k for k in names if k not in _NAMED_SINCE])
         try:
-            kw = {k: kw[k] for k in names}
+            kw = {k: kw[k] for k in names if k in kw}
             kw["n_done"] = int(kw["n_done"])
-            kw["message"] = str(kw["message"])
+            for k in ("message", *_NAMED_SINCE):
+                kw[k] = str(kw.get(k, ""))
             n = len(kw["tau"])
             shapes_ok = all(len(kw[k]) == n + 1 for k in ("t", "q_d", "q", "x_d", "x_ee")) and (
                 0 <= kw["n_done"] <= n
@@ -229,5 +238,7 @@ def run_trial(
         torque_limits=robot.torque_limits.copy(),
         n_done=n_done,
         message=message,
+        robot=robot.name,
+        card_hash=getattr(robot, "card_hash", None) or "",
     )
     return log, log.metrics(nonfinite)

@@ -42,6 +42,11 @@ class VelocityLimitWarning(UserWarning):
     """A desired trajectory asks a joint for more speed than its limit."""
 
 
+class UnverifiedLogWarning(UserWarning):
+    """A trial log older than logs naming their robot: rendered with a robot whose joint count
+    and torque limits it matches, but not checked to be the robot that made it."""
+
+
 class SimulationDivergedError(InterrobotError):
     """The physics became non-finite or MuJoCo raised a warning during a step."""
 

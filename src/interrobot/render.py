@@ -25,6 +25,7 @@ import importlib
 import os
 import sys
 import time
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -32,7 +33,12 @@ import mujoco
 import numpy as np
 
 from interrobot.control import TrialLog
-from interrobot.exceptions import InvalidInputError, InvalidParameterError, RenderBackendError
+from interrobot.exceptions import (
+    InvalidInputError,
+    InvalidParameterError,
+    RenderBackendError,
+    UnverifiedLogWarning,
+)
 from interrobot.storage import atomic_path
 
 __all__ = [
@@ -495,7 +501,44 @@ def _as_trials(trials, robots) -> tuple[list[str], list[TrialLog], list]:
             )
         if len(log.t) < 2:
             raise InvalidInputError(f"trial {label!r} has fewer than two samples")
+        _check_maker(label, log, robot)
     return labels, logs, robots
+
+
+def check_trials(trials, robots) -> None:
+    """Check logs against their robots before any rendering (what :func:`render_frames`
+    checks): each has the robot's joints and was made by it (see :func:`_check_maker`)."""
+    _as_trials(trials, robots)
+
+
+def _check_maker(label: str, log: TrialLog, robot) -> None:
+    """A log names the robot that made it (name and card hash): another robot is refused. A log
+    older than that is refused if its torque limits are not the robot's, else rendered with a
+    warning that it could not be checked (docs/reliability.md)."""
+    this = (robot.name, getattr(robot, "card_hash", None) or "")
+    if log.robot:
+        if (log.robot, log.card_hash) != this:
+            raise InvalidInputError(
+                f"trial {label!r} was made by {_maker(log.robot, log.card_hash)}, not by "
+                f"{_maker(*this)}: render a log with the robot that made it"
+            )
+        return
+    if not np.array_equal(log.torque_limits, robot.torque_limits):
+        raise InvalidInputError(
+            f"trial {label!r} names no robot (an older log) and its torque limits "
+            f"{np.round(log.torque_limits, 6).tolist()} are not {robot.name!r}'s "
+            f"{np.round(robot.torque_limits, 6).tolist()}: render it with the robot that made it"
+        )
+    warnings.warn(
+        f"trial {label!r} names no robot (an older log): rendered with {robot.name!r}, whose "
+        "joint count and torque limits it matches, unchecked otherwise",
+        UnverifiedLogWarning,
+        stacklevel=2,  # one location: shown once however often the logs are checked
+    )
+
+
+def _maker(name: str, card_hash: str) -> str:
+    return f"{name!r}" + (f" (card {card_hash[:10]})" if card_hash else "")
 
 
 def _check_video_args(fps: float, size, speed: float) -> tuple[int, int]:

@@ -119,7 +119,7 @@ def load_log(ref: str, store_root: str | None):
 
 def run(args: argparse.Namespace) -> int:
     """Render the logs of ``args`` (see :func:`add_parser`); returns the exit status."""
-    from interrobot.render import comparison_frame, render_comparison
+    from interrobot.render import check_trials, comparison_frame, render_comparison
     from interrobot.robots import load_robot
 
     size = parse_size(args.size)
@@ -134,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
     labels = args.labels or _unique([label for label, _ in loaded])
     trials = dict(zip(labels, (log for _, log in loaded), strict=True))
     robot = load_robot(args.robot)
+    check_trials(trials, robot)  # another robot's log is refused before anything is written
     out = args.out or _default_out(args, refs)
     if not out.lower().endswith(".mp4"):
         raise InvalidParameterError(f"--out must end in .mp4, got {out!r}")

@@ -191,13 +191,15 @@ class Robot:
             path = files("interrobot.robots") / "assets" / spec.xml
             model = mujoco.MjModel.from_xml_path(str(path))
         kwargs.setdefault("posture_weight", spec.posture_weight)
-        return cls(
+        robot = cls(
             model,
             ee_site=spec.ee_site,
             pid=spec.pid,
             name=spec.name,
             **kwargs,
         )
+        robot.card_hash = spec.card_hash  # named in its trial logs (None: a registry robot)
+        return robot
 
     def _validate_joints(self) -> None:
         m = self.model
