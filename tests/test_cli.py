@@ -105,8 +105,36 @@ def test_kernel_warm_up_says_so_only_when_it_is_slow(capsys, monkeypatch):
     _common.warm_up_learners(["lwpr"])  # warmed already in this process: nothing to do
     assert capsys.readouterr().err == ""
     monkeypatch.setattr(_common, "_WARMED", set())
-    _common.warm_up_learners(["lwpr", "lwpr"])
+    _common.warm_up_learners(["lwpr", "lwpr"])  # however slow, loading compiled kernels is quiet
+    assert capsys.readouterr().err == ""
+    _common.warm_up_learners([])
+    assert capsys.readouterr().err == ""
+
+
+def test_kernel_warm_up_notice_needs_a_compile(capsys, monkeypatch):
+    """The notice fires when numba compiles (a cold cache: its "numba:compile" event) and the
+    warm-up has taken COMPILE_NOTICE_AFTER, once; never for kernels numba loads from its cache
+    (issue 23: it fired under load with a warm cache)."""
+    import numba
+
+    from interrobot import learning
+    from interrobot.commands import _common
+
+    def compiles(names, robot="youbot"):
+        @numba.njit(cache=False)
+        def fresh(x):  # a new function: numba compiles it (twice: two signatures)
+            return x + 1
+
+        fresh(1)
+        fresh(1.0)
+
+    monkeypatch.setattr(learning, "compile_learner_kernels", compiles)
+    monkeypatch.setattr(_common, "_WARMED", set())
+    monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 0.0)
+    _common.warm_up_learners(["lwpr"])
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("compiling the numba kernels of lwpr (")
-    _common.warm_up_learners([])
+    monkeypatch.setattr(_common, "_WARMED", set())
+    monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 600.0)  # a quick compile: quiet
+    _common.warm_up_learners(["lwpr"])
     assert capsys.readouterr().err == ""

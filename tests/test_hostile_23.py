@@ -3,6 +3,7 @@ ends in one line naming the bad value and what was expected, or gives the right 
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -384,3 +385,78 @@ def test_trial_log_names_its_robot_and_older_logs_are_checked_by_torque_limits(a
         f"trial 't' names no robot (an older log) and its torque limits {limits} are not "
         f"'armC''s {[7.0] * len(limits)}: render it with the robot that made it"
     )
+
+
+# ------------------------------------------------ item 7: smaller ones
+
+
+def _failing_writer(exc: OSError, after: int = 2):
+    """A stand-in for imageio_ffmpeg.write_frames whose ffmpeg fails after ``after`` frames."""
+
+    def write_frames(path, size, **kw):
+        with open(path, "wb") as f:
+            f.write(b"\0" * 100)
+        n = 0
+        while True:
+            frame = yield
+            if frame is not None:
+                n += 1
+                if n > after:
+                    raise exc
+
+    return write_frames
+
+
+BROKEN = OSError("[Errno 32] Broken pipe\n\nFFMPEG COMMAND:\nffmpeg -y ...\n\nFFMPEG STDERR:\n")
+
+
+@pytest.mark.parametrize(
+    "exc, free, why",
+    [
+        (OSError(errno.ENOSPC, "No space left on device"), 10**9, "No space left on device"),
+        (BROKEN, 0, "No space left on device"),  # ffmpeg died of a full disk: a broken pipe
+        (BROKEN, 10**9, "writing the video failed ([Errno 32] Broken pipe)"),
+    ],
+    ids=["enospc", "broken-pipe-disk-full", "broken-pipe"],
+)
+def test_video_write_failure_is_one_line(arm_logs, tmp_path, monkeypatch, capsys, exc, free, why):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    from interrobot import render
+
+    try:
+        render.gl_backend()
+    except Exception as err:  # noqa: BLE001 - no headless OpenGL here
+        pytest.skip(f"no headless OpenGL: {err}")
+    cards, log = arm_logs
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(log, "trial.npz")
+    monkeypatch.setattr(imageio_ffmpeg, "write_frames", _failing_writer(exc))
+    real = os.statvfs
+    fake = os.statvfs_result((4096, 4096, 10**6, free // 4096, free // 4096, 0, 0, 0, 0, 255))
+    monkeypatch.setattr(os, "statvfs", lambda p: fake if os.path.samefile(p, tmp_path) else real(p))
+    argv = ["render", cards["a"], "trial.npz", "--size", "64x48", "--out", "v.mp4"]
+    _refused(argv, _ours(f"v.mp4: {why}"), capsys, tmp_path)
+
+
+def test_store_whose_runs_is_a_file_fails_before_the_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    os.makedirs("out/store")
+    for sub in ("runs", "cache", "logs"):
+        (tmp_path / "out" / "store" / sub).write_text("")
+        _refused(["reproduce", "--quick", "--out", "out"], _ours(
+            f"store out/store: {sub} is a file, not a folder: move it away or use another "
+            "--out"), capsys, tmp_path)
+        (tmp_path / "out" / "store" / sub).unlink()
+    (tmp_path / "learned").mkdir()
+    (tmp_path / "learned" / "runs").write_text("")
+    _refused(["learn", "planar2", "--trials", "5", "--out", "learned"], _ours(
+        "store learned: runs is a file, not a folder: move it away or use another --out"),
+        capsys, tmp_path)
+
+
+@pytest.mark.parametrize("n", ["257", "1000", "4096"])
+def test_dask_local_workers_capped_like_workers(n, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _refused(["reproduce", "--dask", f"local:{n}"], _usage("reproduce", (
+        f"argument --dask: Dask address 'local:{n}': N in 'local:N' must be in [1, 256] worker "
+        f"processes; got {n}")), capsys, tmp_path)

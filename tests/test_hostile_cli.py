@@ -84,9 +84,9 @@ SEED_RANGE = "a seed must be in [0, 4294967295]"
 # Item 5: Dask addresses, parsed before any work.
 DASK = [
     (["reproduce", "--dask", "local:0"], _usage("reproduce", "argument --dask: Dask address "
-     "'local:0': N in 'local:N' must be in [1, 4096] worker processes; got 0")),
+     "'local:0': N in 'local:N' must be in [1, 256] worker processes; got 0")),
     (["reproduce", "--dask", "local:-1"], _usage("reproduce", "argument --dask: Dask address "
-     "'local:-1': N in 'local:N' must be in [1, 4096] worker processes; got -1")),
+     "'local:-1': N in 'local:N' must be in [1, 256] worker processes; got -1")),
     (["reproduce", "--dask", "local:abc"], _usage("reproduce", "argument --dask: Dask address "
      "'local:abc': N in 'local:N' must be a whole number of worker processes >= 1")),
     (["reproduce", "--dask", "garbage"], _usage("reproduce", "argument --dask: Dask address "

@@ -165,9 +165,9 @@ NEEDS = (
 @pytest.mark.parametrize(
     "text, expected",
     [
-        ("local:0", "Dask address 'local:0': N in 'local:N' must be in [1, 4096] worker "
+        ("local:0", "Dask address 'local:0': N in 'local:N' must be in [1, 256] worker "
          "processes; got 0"),
-        ("local:-1", "Dask address 'local:-1': N in 'local:N' must be in [1, 4096] worker "
+        ("local:-1", "Dask address 'local:-1': N in 'local:N' must be in [1, 256] worker "
          "processes; got -1"),
         ("local:abc", "Dask address 'local:abc': N in 'local:N' must be a whole number of worker "
          "processes >= 1"),

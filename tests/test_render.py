@@ -128,7 +128,8 @@ def test_comparisons_side_by_side_and_as_ghosts(short_log, planar2, tmp_path):
 
 def test_ghosts_need_one_robot_and_logs_their_robot(short_log, planar2, two_link):
     youbot = load_robot("youbot")
-    two = {"a": short_log, "b": short_log}
+    # "b" as if two_link had made it (same joint count; a log names the robot that made it)
+    two = {"a": short_log, "b": dataclasses.replace(short_log, robot=two_link.name)}
     with pytest.raises(InvalidParameterError, match="ghost comparison shows trials of one robot"):
         next(render.render_frames(two, [planar2, two_link], layout="ghost"))
     with pytest.raises(InvalidInputError, match="has 2 joints but 'youbot' has 5"):
@@ -296,8 +297,9 @@ def test_render_command_writes_mp4_and_png(short_log, tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.startswith("5 frames of 64x48 at 10 fps")
     assert (tmp_path / "trial.mp4").exists() and (tmp_path / "trial.png").exists()
-    with pytest.raises(InvalidParameterError, match="WIDTHxHEIGHT"):
+    with pytest.raises(SystemExit):  # a usage error while the arguments are parsed
         _cli(["render", "planar2", str(tmp_path), "--size", "big"])
+    assert "argument --size: --size must be WIDTHxHEIGHT" in capsys.readouterr().err
     with pytest.raises(InvalidParameterError, match="does not exist"):
         _cli(["render", "planar2", str(tmp_path / "none.npz")])
     with pytest.raises(InvalidParameterError, match="not a run store"):

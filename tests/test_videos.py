@@ -59,9 +59,15 @@ def test_learn_video_has_the_first_and_the_last_trial(learned):
 
 def test_bad_video_size_fails_before_learning(tmp_path, capsys):
     out = tmp_path / "bad"
-    assert main(["learn", "planar2", "--trials", "5", "--video", "64", "--out", str(out)]) == 2
-    assert "--size must be WIDTHxHEIGHT" in capsys.readouterr().err
-    assert not (out / "metrics.csv").exists()
+    for size, why in (("64", "--video must be WIDTHxHEIGHT in pixels, e.g. 640x480, got '64'"),
+                      ("0x0", "size must be even width and height in [16, 4096] pixels (H.264 "
+                       "needs even sizes), got 0x0")):
+        with pytest.raises(SystemExit) as exc:  # argparse's usage error, before any work
+            main(["learn", "planar2", "--trials", "5", "--video", size, "--out", str(out)])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert err.strip().splitlines()[-1] == f"interrobot learn: error: argument --video: {why}"
+        assert not out.exists()
 
 
 def _planar2_experiment() -> Experiment:

@@ -10,8 +10,10 @@ Every command that produces results takes ``--seed`` and ``--out DIR`` and write
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
+import warnings
 
 from interrobot.commands import COMMANDS
 from interrobot.exceptions import InterrobotError
@@ -39,9 +41,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as the user should see it: its category and message, without the source
+    file, line and code that Python's default format adds (they are the package's, not the
+    user's)."""
+    return f"{category.__name__}: {message}\n"
+
+
+@contextlib.contextmanager
+def _warnings_in_one_line():
+    saved = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning
+    try:
+        yield
+    finally:
+        warnings.formatwarning = saved
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    with _warnings_in_one_line():
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return args.func(args)
     except InterrobotError as exc:

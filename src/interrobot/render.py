@@ -21,6 +21,7 @@ and MuJoCo's GL loader bound to the failed backend. If neither works,
 
 from __future__ import annotations
 
+import errno
 import importlib
 import os
 import sys
@@ -546,6 +547,11 @@ def _check_video_args(fps: float, size, speed: float) -> tuple[int, int]:
         raise InvalidParameterError(f"fps must be a positive number of frames per s, got {fps}")
     if not (np.isfinite(speed) and speed > 0):
         raise InvalidParameterError(f"speed must be positive (1 = real time), got {speed}")
+    return check_size(size)
+
+
+def check_size(size) -> tuple[int, int]:
+    """(width, height) of a video panel as ints, or InvalidParameterError: even, 16-4096."""
     try:
         w, h = (int(v) for v in size)
     except (TypeError, ValueError):
@@ -762,50 +768,77 @@ def _video_format(path: str) -> str:
 
 def _write_video(frames: Iterator[np.ndarray], path: str, fps: float) -> tuple[int, tuple]:
     fmt = _video_format(path)
-    n, shape = 0, (0, 0)
     with atomic_path(path, "." + fmt) as tmp:
-        if fmt == "mp4":
-            try:
-                import imageio_ffmpeg
-            except ImportError:
-                raise RenderBackendError(
-                    "writing MP4 needs imageio-ffmpeg: pip install 'interrobot[render]'"
-                ) from None
-            writer = None
-            for frame in frames:
-                if writer is None:
-                    shape = (frame.shape[1], frame.shape[0])
-                    writer = imageio_ffmpeg.write_frames(
-                        tmp,
-                        shape,
-                        fps=fps,
-                        codec="libx264",
-                        pix_fmt_out="yuv420p",
-                        macro_block_size=2,
-                        output_params=["-preset", "veryfast"],
-                        ffmpeg_log_level="error",
-                    )
-                    writer.send(None)
-                writer.send(np.ascontiguousarray(frame))
-                n += 1
-            if writer is not None:
-                writer.close()
-        else:
-            from PIL import Image
+        try:
+            return _write_mp4(frames, tmp, fps) if fmt == "mp4" else _write_gif(frames, tmp, fps)
+        except OSError as exc:  # checked while the partial file still takes its space
+            raise _write_error(exc, path) from None
 
-            images = [Image.fromarray(f).quantize(colors=128) for f in frames]
-            n = len(images)
-            if images:
-                shape = images[0].size
-                images[0].save(
-                    tmp,
-                    format="GIF",
-                    save_all=True,
-                    append_images=images[1:],
-                    duration=max(20, int(round(1000 / fps))),
-                    loop=0,
-                )
+
+def _write_mp4(frames: Iterator[np.ndarray], tmp: str, fps: float) -> tuple[int, tuple]:
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise RenderBackendError(
+            "writing MP4 needs imageio-ffmpeg: pip install 'interrobot[render]'"
+        ) from None
+    n, shape, writer = 0, (0, 0), None
+    for frame in frames:
+        if writer is None:
+            shape = (frame.shape[1], frame.shape[0])
+            writer = imageio_ffmpeg.write_frames(
+                tmp,
+                shape,
+                fps=fps,
+                codec="libx264",
+                pix_fmt_out="yuv420p",
+                macro_block_size=2,
+                output_params=["-preset", "veryfast"],
+                ffmpeg_log_level="quiet",  # its failures are reported in one line (_write_error)
+            )
+            writer.send(None)
+        writer.send(np.ascontiguousarray(frame))
+        n += 1
+    if writer is not None:
+        writer.close()
     return n, shape
+
+
+def _write_gif(frames: Iterator[np.ndarray], tmp: str, fps: float) -> tuple[int, tuple]:
+    from PIL import Image
+
+    images = [Image.fromarray(f).quantize(colors=128) for f in frames]
+    if not images:
+        return 0, (0, 0)
+    images[0].save(
+        tmp,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=max(20, int(round(1000 / fps))),
+        loop=0,
+    )
+    return len(images), images[0].size
+
+
+#: Free space below which a failed video write is put down to a full disk [bytes].
+FULL_DISK = 1 << 20
+
+
+def _write_error(exc: OSError, path: str) -> OSError:
+    """One line for a video that could not be written: ENOSPC ("No space left on device") when
+    the write said so or its file system is (nearly) full, since ffmpeg only shows a broken
+    pipe; else the first line of the error (imageio-ffmpeg's has its command below)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        st = os.statvfs(folder)
+        free = (st.f_bfree if os.geteuid() == 0 else st.f_bavail) * st.f_frsize
+    except (OSError, AttributeError):
+        free = None
+    if exc.errno == errno.ENOSPC or (free is not None and free < FULL_DISK):
+        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), path)
+    why = (exc.strerror or str(exc) or type(exc).__name__).strip().splitlines()[0]
+    return OSError(exc.errno, f"writing the video failed ({why})", path)
 
 
 def render_comparison(

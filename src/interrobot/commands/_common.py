@@ -9,9 +9,11 @@ import os
 import re
 import shutil
 import sys
+import time
 from collections.abc import Callable
 
 from interrobot.exceptions import InvalidParameterError
+from interrobot.experiments.interrupts import MAX_LOCAL_WORKERS
 from interrobot.storage import atomic_path
 
 # -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
@@ -49,7 +51,7 @@ seed_type = int_in(0, MAX_SEED, "a seed")
 trials_type = int_in(5, 10_000, "the number of trials")
 source_trials_type = int_in(1, 10_000, "the number of source trials")
 latent_dim_type = int_in(1, 10_000, "the latent dimension")
-workers_type = int_in(1, 256, "the number of workers")
+workers_type = int_in(1, MAX_LOCAL_WORKERS, "the number of workers")  # as --dask local:N
 
 
 def seeds_type(text: str) -> tuple[int, ...]:
@@ -232,12 +234,19 @@ def add_source_trials(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _video_size(text: str) -> str:
+    from interrobot.commands.render import size_type
+
+    return size_type(text, "--video")
+
+
 def add_video(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--video",
         nargs="?",
         const="640x480",
         default=None,
+        type=_video_size,
         metavar="WxH",
         help="also render the first and the last trial side by side to first_last.mp4 "
         "(optional panel size, default 640x480; needs headless OpenGL and imageio-ffmpeg)",
@@ -280,7 +289,7 @@ def progress_bar(total: int, desc: str):
     return update, bar
 
 
-#: A kernel warm-up slower than this is a numba compile (a cold cache), which is worth a notice.
+#: Seconds a kernel warm-up that compiles (numba's cache is cold) runs before it says so.
 COMPILE_NOTICE_AFTER = 2.0
 #: Learners warmed up in this process (``learn`` runs the run and its scratch baseline).
 _WARMED: set[str] = set()
@@ -289,26 +298,47 @@ _WARMED: set[str] = set()
 def warm_up_learners(names) -> None:
     """Compile the learners' kernels before the work starts, saying so if it takes long: after an
     install or an upgrade numba compiles them once (minutes), with no run finishing meanwhile.
+    The notice needs numba to be compiling (its "numba:compile" event: a cache miss), not only
+    time: a warm cache loads in seconds, longer on a loaded machine, and says nothing.
     Once per learner and process."""
     import threading
+
+    from numba.core import event
 
     from interrobot.learning import compile_learner_kernels
 
     names = [n for n in dict.fromkeys(names) if n not in _WARMED]
     if not names:
         return
-    notice = threading.Timer(
-        COMPILE_NOTICE_AFTER,
-        lambda: print(
+    compiling, said, start = threading.Event(), threading.Event(), time.perf_counter()
+    lock = threading.Lock()
+
+    def say() -> None:  # once; from the timer or the listener, whichever sees it first
+        with lock:
+            if said.is_set() or not compiling.is_set():
+                return
+            said.set()
+        print(
             f"compiling the numba kernels of {', '.join(names)} (once after an install or "
-            "upgrade, a few minutes; later runs load them from the cache)",
+            "upgrade, minutes; later runs load them from the cache)",
             file=sys.stderr,
             flush=True,
-        ),
-    )
+        )
+
+    class _Compiles(event.Listener):
+        def on_start(self, ev) -> None:
+            compiling.set()
+            if time.perf_counter() - start >= COMPILE_NOTICE_AFTER:
+                say()
+
+        def on_end(self, ev) -> None:
+            pass
+
+    notice = threading.Timer(COMPILE_NOTICE_AFTER, say)
     notice.start()
     try:
-        compile_learner_kernels(names)
+        with event.install_listener("numba:compile", _Compiles()):
+            compile_learner_kernels(names)
         _WARMED.update(names)
     finally:
         notice.cancel()

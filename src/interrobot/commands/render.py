@@ -54,7 +54,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
     p.add_argument(
-        "--size", default="640x480", help="WIDTHxHEIGHT of one panel in pixels (default 640x480)"
+        "--size",
+        default="640x480",
+        type=size_type,
+        help="WIDTHxHEIGHT of one panel in pixels (default 640x480)",
     )
     p.add_argument(
         "--camera",
@@ -71,15 +74,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``"640x480"`` -> (640, 480)."""
+def parse_size(text: str, option: str = "--size") -> tuple[int, int]:
+    """``"640x480"`` -> (640, 480), checked as the renderer will (even, 16-4096 pixels)."""
+    from interrobot.render import check_size
+
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise InvalidParameterError(
-            f"--size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
+            f"{option} must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
         ) from None
-    return w, h
+    return check_size((w, h))
+
+
+def size_type(text: str, option: str = "--size") -> str:
+    """``--size``/``--video`` WxH as an argparse type: a bad size is a usage error at once."""
+    try:
+        parse_size(text, option)
+    except InvalidParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def load_log(ref: str, store_root: str | None):

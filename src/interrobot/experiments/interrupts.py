@@ -123,6 +123,10 @@ class DaskAddress:
     address: str = ""
 
 
+#: Most worker processes of ``--dask local:N`` and ``--workers`` (one cap for both).
+MAX_LOCAL_WORKERS = 256
+
+
 def parse_dask_address(text: str) -> DaskAddress:
     """Parse ``local``, ``local:N`` or a scheduler address (``[scheme://]host:port``).
 
@@ -140,10 +144,10 @@ def parse_dask_address(text: str) -> DaskAddress:
                 "processes >= 1"
             )
         n = int(n_text)
-        if n < 1 or n > 4096:
+        if n < 1 or n > MAX_LOCAL_WORKERS:
             raise InvalidParameterError(
-                f"Dask address {text!r}: N in 'local:N' must be in [1, 4096] worker processes; "
-                f"got {n}"
+                f"Dask address {text!r}: N in 'local:N' must be in [1, {MAX_LOCAL_WORKERS}] "
+                f"worker processes; got {n}"
             )
         return DaskAddress(local=True, workers=n)
     scheme, sep, rest = text.partition("://")

@@ -91,6 +91,22 @@ def remove_stale_tmp(folder: str, min_age: float = STALE_TMP_AGE) -> list[str]:
 TRIAL_FIELDS = ("ee_rms", "joint_rms", "peak_torque_ratio", "wall_time")
 
 
+#: The store's folders (made by the first write into each).
+FOLDERS = ("cache", "runs", "logs", "learners")
+
+
+def _check_folders(root: str) -> None:
+    """The store's root and folders are folders where they exist, or one line says which is not."""
+    if os.path.exists(root) and not os.path.isdir(root):
+        raise CorruptFileError(f"store {root} is a file, not a folder: use another --out")
+    for sub in FOLDERS:
+        path = os.path.join(root, sub)
+        if os.path.lexists(path) and not os.path.isdir(path):
+            raise CorruptFileError(
+                f"store {root}: {sub} is a file, not a folder: move it away or use another --out"
+            )
+
+
 class Store:
     """Results on disk under ``root``: pieces in ``cache/``, finished runs in ``runs/``, first-trial
     logs in ``logs/``."""
@@ -98,11 +114,12 @@ class Store:
     def __init__(self, root: str | os.PathLike) -> None:
         # Folders are made by the first write, so a command refused before any work leaves none.
         self.root = os.fspath(root)
+        _check_folders(self.root)  # before any work: a write into them would fail after it
         self._reported: set[str] = set()
         key = os.path.abspath(self.root)
         if key not in _CLEANED:  # once per process: temporary files of killed workers
             _CLEANED.add(key)
-            for sub in ("cache", "runs", "logs", "learners"):
+            for sub in FOLDERS:
                 remove_stale_tmp(self.path(sub))
 
     def _corrupt(self, path: str, why: str) -> None:
