@@ -8,6 +8,8 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -185,6 +187,7 @@ def test_normalised_mse_of_tiny_columns_is_relative():
 # ------------------------------------------------ items 3, 4: ignored options, card names
 
 ASSETS = os.path.join(os.path.dirname(__file__), "assets")
+SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 
 
 def _card(folder, body: str, file_name: str = "card.toml") -> str:
@@ -460,3 +463,17 @@ def test_dask_local_workers_capped_like_workers(n, capsys, tmp_path, monkeypatch
     _refused(["reproduce", "--dask", f"local:{n}"], _usage("reproduce", (
         f"argument --dask: Dask address 'local:{n}': N in 'local:N' must be in [1, 256] worker "
         f"processes; got {n}")), capsys, tmp_path)
+
+
+def test_corrupt_store_warning_is_one_line_without_source(tmp_path):
+    """The CLI's warnings show category and message, not the package's file, line and code."""
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    argv = [sys.executable, "-m", "interrobot.cli", "babble", "arm3", "--out", str(tmp_path)]
+    subprocess.run(argv, env=env, check=True, capture_output=True, text=True)
+    cached = tmp_path / "cache" / "babble_arm3_seed0.npz"
+    cached.write_bytes(cached.read_bytes()[:100])
+    done = subprocess.run(argv, env=env, check=True, capture_output=True, text=True)
+    assert done.stderr == (
+        f"CorruptStoreWarning: {cached}: not a readable .npz archive (BadZipFile: File is not a "
+        "zip file); recomputing it\n"
+    )
