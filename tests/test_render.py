@@ -228,8 +228,12 @@ ROBOTS = ["youbot", "pincher", "arm3", "planar2"]
 
 
 def _digest(log: TrialLog) -> str:
+    """sha256 of a log's numbers: the fields it had when MAIN_DIGESTS were recorded (the names
+    of its robot, added since, are left out)."""
     h = hashlib.sha256()
     for k, v in dataclasses.asdict(log).items():
+        if k in ("robot", "card_hash"):
+            continue
         h.update(k.encode())
         h.update(np.ascontiguousarray(np.asarray(v)).tobytes())
     return h.hexdigest()
@@ -265,21 +269,35 @@ def test_scene_elements_leave_a_trial_bit_for_bit_unchanged(name):
 
 
 #: sha256 of the oracle star-1 trial of each robot, computed from main's models before the scene
-#: blocks were added (mujoco 4.0.1, numpy 2.4.6).
+#: blocks were added (commit 42cb68b's MJCFs), per (mujoco, numpy) version: MuJoCo's
+#: arithmetic differs in the last bits between versions, so each version has its own digests.
+#: 4.0.1's were recorded first; 4.1.0's (what pip installs now, within pyproject's pin) were
+#: computed the same way from 42cb68b's MJCFs, and with 4.0.1 that computation reproduces 4.0.1's
+#: digests exactly (issue 23).
 MAIN_DIGESTS = {
-    "youbot": "753adc61ff1b4d4db800188d248ffb59d1e7d527c40ceae680ebc64c12b8cfd2",
-    "pincher": "16fac5b9127a287faa484ec6bffc8815b557b82d75c0c91eb7ec2b53f88a57f0",
-    "arm3": "eb216bcceb51e7ab92d4f4984d96aff9ebae3f0a63ee5ff6ea8df26a0b1237a2",
-    "planar2": "3b795af1fb730cdf8751c4f9836217980e620569bad52de788da87f5794a70d1",
+    ("4.0.1", "2.4.6"): {
+        "youbot": "753adc61ff1b4d4db800188d248ffb59d1e7d527c40ceae680ebc64c12b8cfd2",
+        "pincher": "16fac5b9127a287faa484ec6bffc8815b557b82d75c0c91eb7ec2b53f88a57f0",
+        "arm3": "eb216bcceb51e7ab92d4f4984d96aff9ebae3f0a63ee5ff6ea8df26a0b1237a2",
+        "planar2": "3b795af1fb730cdf8751c4f9836217980e620569bad52de788da87f5794a70d1",
+    },
+    ("4.1.0", "2.4.6"): {
+        "youbot": "01a465664524976aa39e5de59368d388d0e13ada91580654e18cbc2a175bd011",
+        "pincher": "21c58b565d9c12cd33a86124387ebad82a572cbd1d91850c60c795b4a49ea06b",
+        "arm3": "e3a51dbe563ff4276471cb7d8b8087a3cc9dd4b578f39e28825eb9b73bc49be6",
+        "planar2": "6bf9e832557825b67a290c2419bddf1f7c38fbb707522f228a6cd5bd9ab5585e",
+    },
 }
 
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_trial_matches_the_log_of_the_models_before_the_scenes(name):
-    if (mujoco.__version__, np.__version__) != ("4.0.1", "2.4.6"):
-        pytest.skip("reference digests were recorded with mujoco 4.0.1 and numpy 2.4.6")
+    versions = (mujoco.__version__, np.__version__)
+    if versions not in MAIN_DIGESTS:
+        pytest.skip(f"no reference digests for mujoco {versions[0]} with numpy {versions[1]} "
+                    f"(recorded: {sorted(MAIN_DIGESTS)})")
     robot = load_robot(name)
-    assert _digest(_oracle_log(robot, name)) == MAIN_DIGESTS[name]
+    assert _digest(_oracle_log(robot, name)) == MAIN_DIGESTS[versions][name]
 
 
 # ------------------------------------------------------------------ the CLI module
