@@ -20,10 +20,14 @@ import dataclasses
 
 import numpy as np
 
-from interrobot.experiments.registry import EXPERIMENTS
-from interrobot.experiments.runner import run_grid
-from interrobot.experiments.store import Store
-from interrobot.experiments.suite.e7 import PRETRAIN_DEFAULTS, PRETRAIN_LEARNERS, pretrain_choice
+from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.engine.runner import run_grid
+from interrobot.engine.store import Store
+from interrobot.studies.learner_selection.e7 import (
+    PRETRAIN_DEFAULTS,
+    PRETRAIN_LEARNERS,
+    pretrain_choice,
+)
 
 SELECT_SEEDS = (0, 1, 2, 3, 4)
 REPORT_SEEDS = (5, 6, 7, 8, 9)

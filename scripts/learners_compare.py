@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from interrobot.experiments.metrics import convergence_threshold, trials_to_converge
-from interrobot.experiments.runs import make_learner
+from interrobot.analysis.metrics import convergence_threshold, trials_to_converge
+from interrobot.learners import make_learner
 from interrobot.learners.lgp import default_lgp
 from interrobot.learners.rff import default_issgpr
 from interrobot.learning import learn_online

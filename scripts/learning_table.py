@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from interrobot.experiments.metrics import convergence_threshold, format_trials, trials_to_converge
+from interrobot.analysis.metrics import convergence_threshold, format_trials, trials_to_converge
 
 
 def main(store: str) -> None:

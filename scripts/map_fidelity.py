@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 
 from interrobot.diagnostics import heldout_group_nmse
-from interrobot.experiments.runs import Store
+from interrobot.engine.store import Store
 from interrobot.transfer import PCAProcrustes
 from interrobot.transfer.maps import GroupwiseProcrustes, OrthogonalProcrustes, RidgeMap
 

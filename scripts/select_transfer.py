@@ -14,10 +14,10 @@ import argparse
 
 import numpy as np
 
-from interrobot.experiments.groups import group_records
-from interrobot.experiments.registry import get_experiments
-from interrobot.experiments.store import Store
-from interrobot.experiments.suite.e6 import summary, table
+from interrobot.analysis.experiment import get_experiments
+from interrobot.analysis.groups import group_records
+from interrobot.engine.store import Store
+from interrobot.studies.transfer_methods.e6 import summary, table
 
 
 def main() -> None:

@@ -17,12 +17,15 @@ from multiprocessing import Pool
 import numpy as np
 from sklearn.base import clone
 
-from interrobot.experiments import metrics as M
-from interrobot.experiments.runs import RunSpec, Store, make_learner, run, star_key
-from interrobot.learners.residual import residual_on
+from interrobot.analysis import metrics as M
+from interrobot.engine.runs import run
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
+from interrobot.learners import make_learner
 from interrobot.learning import learn_online
 from interrobot.robots import load_robot
-from interrobot.scenarios import star_trajectory
+from interrobot.scenarios import star_key, star_trajectory
+from interrobot.studies.transfer_methods.residual import residual_on
 from interrobot.transfer import PCAProcrustes
 from interrobot.transfer.maps import RidgeMap
 from interrobot.transfer.methods import (

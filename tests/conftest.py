@@ -6,8 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from interrobot import studies
 from interrobot.robots.robot import Robot
 from interrobot.robots.spec import PIDGains, StarSpec
+
+# Every study's entries, as the command line has them (a test of one study lives in its folder).
+studies.load()
 
 # A light two-link arm in the vertical x-z plane (joint axes along y), like the project's planar2.
 TWO_LINK_XML = """

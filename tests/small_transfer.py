@@ -3,7 +3,7 @@ youbot, 5 trials of 5 source trials, d = 5."""
 
 from __future__ import annotations
 
-from interrobot.experiments.store import Store
+from interrobot.engine.store import Store
 
 SMALL = dict(target="planar2", star="1", seed=0, source="youbot", latent_dim=5, n_trials=5,
              n_source_trials=5, planar=True)  # fmt: skip

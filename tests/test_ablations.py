@@ -7,11 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from interrobot.analysis.experiment import EXPERIMENTS, get_experiments
+from interrobot.engine.inits import INITS, TransferSettings, transferred_samples
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
-from interrobot.experiments.inits import INITS, TransferSettings, transferred_samples
-from interrobot.experiments.registry import EXPERIMENTS, get_experiments
-from interrobot.experiments.runs import RunSpec
-from interrobot.experiments.store import Store
 from interrobot.robots import load_robot
 from interrobot.trajectories import states_from_positions
 
@@ -102,7 +102,7 @@ def test_ablations_are_diagnostics_in_e6_ablate_only():
         assert entry.diagnostic and entry.needs_source and entry.settings().map == "pa"
     for name in ("E6-select", "E6-select-babble", "E6", "E6b"):  # no diagnostic in methods'
         assert not any(INITS.get(i).diagnostic for i in EXPERIMENTS.get(name).inits)
-    from interrobot.experiments.suite import e6
+    from interrobot.studies.transfer_methods import e6
 
     with pytest.raises(InvalidParameterError, match="diagnostics, not methods"):
         e6._add("T-bad", "t", e6.E1_PAIRS, ("ablate-true-torques",), 16, "")

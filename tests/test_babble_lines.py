@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InterrobotError, InvalidInputError, InvalidParameterError
-from interrobot.experiments.inits import (
+from interrobot.engine.inits import (
     INITS,
     TransferSettings,
     correspondence_babbling,
@@ -16,9 +15,11 @@ from interrobot.experiments.inits import (
     source_scratch_of,
     transferred_samples,
 )
-from interrobot.experiments.runs import RunSpec, make_learner
-from interrobot.experiments.store import BABBLE_LINES, LINE_TIME, Store
-from interrobot.learning import BabblingData, babble, babbling_lines
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
+from interrobot.exceptions import InterrobotError, InvalidInputError, InvalidParameterError
+from interrobot.learners import make_learner
+from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_spec, star_trajectory
 
@@ -158,8 +159,8 @@ def test_first_lines_refuses_bad_k_and_uneven_sessions(store):
 
 
 def test_candidates_are_registered_methods_of_the_selection_experiment():
-    from interrobot.experiments.registry import EXPERIMENTS
-    from interrobot.experiments.suite.e6 import BABBLE_CANDIDATES, CHOSEN
+    from interrobot.analysis.experiment import EXPERIMENTS
+    from interrobot.studies.transfer_methods.e6 import BABBLE_CANDIDATES, CHOSEN
 
     exp = EXPERIMENTS["E6-select-babble"]
     assert set(exp.inits) == {"scratch", "random", "transfer-pa", *CHOSEN, *BABBLE_CANDIDATES}
@@ -172,11 +173,11 @@ def test_candidates_are_registered_methods_of_the_selection_experiment():
 
 
 def test_e6_diagnosis_scores_the_map_on_the_lines_the_method_uses(store):
-    from interrobot.experiments.groups import group_records
-    from interrobot.experiments.inits import heldout_map_error
-    from interrobot.experiments.registry import Experiment
-    from interrobot.experiments.report import ReportContext
-    from interrobot.experiments.suite.e6 import diagnosis
+    from interrobot.analysis.experiment import Experiment
+    from interrobot.analysis.groups import group_records
+    from interrobot.analysis.report import ReportContext
+    from interrobot.engine.inits import heldout_map_error
+    from interrobot.studies.transfer_methods.e6 import diagnosis
 
     exp = Experiment(name="T", title="t", pairs=(("youbot", "planar2"),), stars=("1",),
                      inits=("scratch", "transfer-ridge-s0.3", "transfer-ridge-s0.3-b3"),
@@ -198,8 +199,8 @@ def test_e6_diagnosis_scores_the_map_on_the_lines_the_method_uses(store):
 
 
 def test_e6_reports_the_chosen_babbling_method_beside_round_one():
-    from interrobot.experiments.registry import EXPERIMENTS
-    from interrobot.experiments.suite.e6 import BABBLE_CANDIDATES, BABBLE_CHOSEN, CHOSEN
+    from interrobot.analysis.experiment import EXPERIMENTS
+    from interrobot.studies.transfer_methods.e6 import BABBLE_CANDIDATES, BABBLE_CHOSEN, CHOSEN
 
     assert set(BABBLE_CHOSEN) <= set(BABBLE_CANDIDATES) | set(CHOSEN)
     inits = EXPERIMENTS["E6"].inits

@@ -9,12 +9,12 @@ import os
 import numpy as np
 import pytest
 
-from interrobot.experiments.groups import find_group, group_records
-from interrobot.experiments.registry import EXPERIMENTS
-from interrobot.experiments.report import ReportContext, judge_claims
-from interrobot.experiments.suite.e6 import CHOSEN as TRANSFER_CHOSEN
-from interrobot.experiments.suite.e7 import SELECT_LEARNERS
-from interrobot.experiments.tables import table_ii
+from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.analysis.groups import find_group, group_records
+from interrobot.analysis.report import ReportContext, judge_claims
+from interrobot.analysis.tables import table_ii
+from interrobot.studies.learner_selection.e7 import SELECT_LEARNERS
+from interrobot.studies.transfer_methods.e6 import CHOSEN as TRANSFER_CHOSEN
 
 from .records import curve as _curve
 from .records import record
@@ -50,7 +50,7 @@ def test_e7_select_compares_variants_on_cases_e7_does_not_report():
 
 
 def test_selection_takes_the_smallest_mean_summed_error_and_keeps_the_default_on_a_tie():
-    from interrobot.experiments.suite.e7 import selection
+    from interrobot.studies.learner_selection.e7 import selection
 
     select = EXPERIMENTS.get("E7-select")
     names = ("lgp", "lgp:w_gen=0.7", "lgp:w_gen=0.3", "issgpr", "issgpr:n_features=50")
@@ -149,9 +149,9 @@ def test_e7_report_tables_and_figure(tmp_path):
 
 
 def test_pretraining_candidates_are_valid_explicit_variants_of_the_current_defaults():
-    from interrobot.experiments.suite.e7 import PRETRAIN_DEFAULTS, PRETRAIN_LEARNERS
     from interrobot.learners import LEARNERS
     from interrobot.learners.base import canonical_learner
+    from interrobot.studies.learner_selection.e7 import PRETRAIN_DEFAULTS, PRETRAIN_LEARNERS
 
     for name in PRETRAIN_DEFAULTS + PRETRAIN_LEARNERS:
         assert canonical_learner(name) == name  # the spelling of their run keys
@@ -161,7 +161,7 @@ def test_pretraining_candidates_are_valid_explicit_variants_of_the_current_defau
 
 
 def test_pretrain_choice_reads_the_pretrained_cells_and_keeps_the_default_on_a_tie():
-    from interrobot.experiments.suite.e7 import (
+    from interrobot.studies.learner_selection.e7 import (
         PRETRAIN_DEFAULTS,
         PRETRAIN_LEARNERS,
         pretrain_choice,

@@ -12,10 +12,12 @@ import time
 import numpy as np
 import pytest
 
+from interrobot.analysis.experiment import EXPERIMENTS, get_experiments
+from interrobot.engine.runner import run_grid, stages
+from interrobot.engine.runs import run
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
 from interrobot.exceptions import CorruptFileError, InvalidParameterError
-from interrobot.experiments.registry import EXPERIMENTS, get_experiments
-from interrobot.experiments.runner import run_grid, stages
-from interrobot.experiments.runs import RunSpec, Store, run
 
 # planar2 learns from the youbot in 2-D: the cheapest grid that has every kind of run.
 SMALL = dict(target="planar2", star="1", n_trials=5, n_source_trials=5, planar=True)

@@ -14,8 +14,8 @@ import shutil
 import numpy as np
 import pytest
 
+from interrobot.analysis.experiment import experiment_names, get_experiments
 from interrobot.cli import main
-from interrobot.experiments.registry import experiment_names, get_experiments
 
 ROOT = "/proc/sys"  # a folder nobody may create in, root included (Linux)
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
@@ -316,11 +316,11 @@ def test_os_error_after_the_checks_is_one_line(hostile_dir, capsys, monkeypatch)
 def test_seeds_range_and_list_are_exactly_those(tmp_path, capsys, monkeypatch):
     """``--seeds 5-6`` / ``3,7`` run exactly those seeds (the grid is built, the runs are not:
     run_grid and write_report are replaced, the seeds they get are checked)."""
-    from interrobot.experiments import report, runner
+    from interrobot.commands import reproduce
 
     seen = {}
-    monkeypatch.setattr(runner, "run_grid", lambda root, specs, **kw: seen.setdefault("s", specs))
-    monkeypatch.setattr(report, "write_report", lambda *a, seeds, **kw: seen.update(seeds=seeds))
+    monkeypatch.setattr(reproduce, "run_grid", lambda root, specs, **kw: seen.setdefault("s", specs))
+    monkeypatch.setattr(reproduce, "write_report", lambda *a, seeds, **kw: seen.update(seeds=seeds))
     for text, seeds in (("5-6", (5, 6)), ("3,7", (3, 7)), ("2", (0, 1))):
         seen.clear()
         assert main(["reproduce", "E1", "--seeds", text, "--out", str(tmp_path / text)]) == 0

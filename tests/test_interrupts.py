@@ -17,10 +17,10 @@ import time
 import psutil
 import pytest
 
+from interrobot.engine import runner
+from interrobot.engine.runner import DaskAddress, parse_dask_address, run_grid
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import InterrobotError, InvalidParameterError
-from interrobot.experiments import runner
-from interrobot.experiments.runner import DaskAddress, parse_dask_address, run_grid
-from interrobot.experiments.runs import RunSpec
 
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 # Five short scratch runs (about 1 s each): the two workers are busy when the signal comes.
@@ -35,8 +35,8 @@ SPECS = [RunSpec(target=t, star=s, init="scratch", n_trials=n) for t, s, n in GR
 CHILD = textwrap.dedent(
     """
     import json, sys
-    from interrobot.experiments.runner import run_grid
-    from interrobot.experiments.runs import RunSpec
+    from interrobot.engine.runner import run_grid
+    from interrobot.engine.spec import RunSpec
     grid = json.loads(sys.argv[3])
     specs = [RunSpec(target=t, star=s, init="scratch", n_trials=n) for t, s, n in grid]
     mode = sys.argv[2]
@@ -211,7 +211,7 @@ def test_worker_exits_when_its_parent_dies(tmp_path):
     pid_file = tmp_path / "pid"
     worker_code = (
         "import os, time\n"
-        "from interrobot.experiments.interrupts import worker_init\n"
+        "from interrobot.engine.interrupts import worker_init\n"
         "worker_init(os.getppid())\n"
         f"open({str(pid_file)!r}, 'w').write(str(os.getpid()))\n"
         "time.sleep(60)\n"

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.runs import RunSpec
 from interrobot.learners import LEARNERS, make_learner
 from interrobot.learners.base import canonical_learner, parse_variant
 from interrobot.robots import load_robot

@@ -7,8 +7,7 @@ import statistics
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     REPORTED_LEVELS,
     excess_error,
     excess_error_saving,
@@ -22,6 +21,7 @@ from interrobot.experiments.metrics import (
     training_time_saving,
     trials_to_converge_robust,
 )
+from interrobot.exceptions import InvalidParameterError
 
 # Scratch: PID-only 10, plateau 1 (median of the last five); star 2 is star 1 doubled.
 S1 = np.array([10.0, 5, 3, 2.5, 1.9, 1.5, 1.3, 1.2, 1.1, 1.0, 0.9, 1.0, 1.1, 1.0])

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     convergence_threshold,
     format_trials,
     saving,
     training_time,
     trials_to_converge,
 )
+from interrobot.exceptions import InvalidParameterError
 
 
 def test_threshold_is_factor_times_median_of_last_trials():

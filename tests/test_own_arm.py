@@ -17,13 +17,13 @@ import pytest
 
 from interrobot.cli import main
 from interrobot.control import OracleFeedForward, run_trial
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import (
     InterrobotError,
     InvalidModelError,
     InvalidParameterError,
     UnreachableTargetError,
 )
-from interrobot.experiments.runs import RunSpec
 from interrobot.robots import PIDGains, Robot, get_spec, load_robot, robot_key
 from interrobot.robots import card as card_mod
 from interrobot.scenarios import star_trajectory

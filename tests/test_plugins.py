@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, RegressorMixin
 
-from interrobot.experiments.claims import claim
-from interrobot.experiments.inits import INITS, TARGET_BABBLING, Initialisation, Prepared
-from interrobot.experiments.registry import EXPERIMENTS, Experiment, get_experiments
-from interrobot.experiments.report import write_report
-from interrobot.experiments.runner import run_grid
-from interrobot.experiments.store import Store
+from interrobot.analysis.claims import claim
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment, get_experiments
+from interrobot.analysis.report import write_report
+from interrobot.engine.inits import INITS, TARGET_BABBLING, Initialisation, Prepared
+from interrobot.engine.runner import run_grid
+from interrobot.engine.store import Store
 from interrobot.learners import LEARNERS, LearnerEntry
 from interrobot.learning import pretrain
 from interrobot.transfer import MAPS, MapEntry, PCAProcrustes

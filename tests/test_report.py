@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from interrobot.experiments.claims import saving_per_seed as saving
-from interrobot.experiments.groups import group_records
-from interrobot.experiments.registry import EXPERIMENTS
-from interrobot.experiments.report import judge_claims
-from interrobot.experiments.tables import table_ii
+from interrobot.analysis.claims import saving_per_seed as saving
+from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.analysis.groups import group_records
+from interrobot.analysis.report import judge_claims
+from interrobot.analysis.tables import table_ii
 
 from .records import curve as _curve
 from .records import record as _record

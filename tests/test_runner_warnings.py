@@ -7,9 +7,9 @@ import warnings
 
 import pytest
 
+from interrobot.engine import runner
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import VelocityLimitWarning
-from interrobot.experiments import runner
-from interrobot.experiments.runs import RunSpec
 
 SPEC = RunSpec(target="planar2", star="1", init="scratch", seed=0, n_trials=5, planar=True)
 

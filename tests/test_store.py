@@ -20,10 +20,10 @@ import warnings
 import numpy as np
 import pytest
 
-from interrobot.experiments.registry import Experiment
-from interrobot.experiments.report import write_report
-from interrobot.experiments.runner import run_grid
-from interrobot.experiments.store import CorruptStoreWarning, Store, remove_stale_tmp
+from interrobot.analysis.experiment import Experiment
+from interrobot.analysis.report import write_report
+from interrobot.engine.runner import run_grid
+from interrobot.engine.store import CorruptStoreWarning, Store, remove_stale_tmp
 from interrobot.storage import read_record, write_record
 
 EXP = Experiment(
@@ -194,7 +194,7 @@ def test_stale_temporary_files_of_dead_writers_are_removed_on_open(tmp_path):
 
 def test_report_is_rewritten_whole_or_not_at_all(clean, tmp_path, monkeypatch):
     """A figure that fails leaves the previous report, CSVs and figures as they were."""
-    from interrobot.experiments import figures
+    from interrobot.analysis import report
 
     root, records = clean
     out = tmp_path / "report"
@@ -206,7 +206,7 @@ def test_report_is_rewritten_whole_or_not_at_all(clean, tmp_path, monkeypatch):
     def broken(*a, **kw):
         raise RuntimeError("figure failed")
 
-    monkeypatch.setattr(figures, "learning_curve_figures", broken)
+    monkeypatch.setattr(report, "learning_curve_figures", broken)
     with pytest.raises(RuntimeError, match="figure failed"):
         write_report(Store(root), [EXP], records, str(out), **{**args, "command": "second"})
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # no temporary folder left
@@ -239,7 +239,7 @@ def test_run_made_with_other_learner_settings_is_refused_and_kept(copy):
 
 
 def test_learner_settings_compare_as_stored_floats_to_round_off():
-    from interrobot.experiments.store import _same
+    from interrobot.engine.store import _same
 
     assert _same({"a": [1.0, 2.0], "b": "x"}, {"a": [1.0, 2.0 * (1 + 1e-12)], "b": "x"})
     assert not _same({"a": [1.0, 2.0]}, {"a": [1.0, 2.0 * (1 + 1e-6)]})
@@ -259,7 +259,8 @@ def test_a_setting_added_since_the_run_counts_at_its_default(copy, clean):
     at_default = next(k for k, v in sorted(params.items()) if v == LWPR().get_params()[k])
     _edit_record(path, lambda r: r["learner"]["params"].pop(at_default))
     assert copy.has(RANDOM)
-    moved = next(k for k in ("norm_in", "init_D") if params[k] != LWPR().get_params()[k])
+    # A declared setting (the task-derived input scales are a function of the key, not compared).
+    moved = next(k for k in ("init_D", "init_alpha") if params[k] != LWPR().get_params()[k])
     _edit_record(path, lambda r: r["learner"]["params"].pop(moved))
     with pytest.raises(StaleRunError, match=f"{moved} "):
         copy.has(RANDOM)

@@ -6,14 +6,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from interrobot.engine.inits import INITS, TransferSettings
+from interrobot.engine.runs import run
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.inits import INITS, TransferSettings
-from interrobot.experiments.runs import RunSpec, make_learner, run
-from interrobot.experiments.store import Store
-from interrobot.learners.residual import ResidualLearner
+from interrobot.learners import make_learner
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
 from interrobot.storage import json_text
+from interrobot.studies.transfer_methods.residual import ResidualLearner
 
 from .small_transfer import SMALL, with_small_experience
 
@@ -75,8 +77,8 @@ def test_bad_settings_are_one_clear_error(settings, match):
 
 
 def test_candidates_are_registered_methods_of_the_selection_experiment():
-    from interrobot.experiments.registry import EXPERIMENTS
-    from interrobot.experiments.suite.e6 import APART_CANDIDATES, BABBLE_CHOSEN
+    from interrobot.analysis.experiment import EXPERIMENTS
+    from interrobot.studies.transfer_methods.e6 import APART_CANDIDATES, BABBLE_CHOSEN
 
     exp = EXPERIMENTS["E6-select-apart"]
     assert set(exp.inits) == {"scratch", "random", "transfer-pa", *BABBLE_CHOSEN,

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from interrobot.experiments.groups import group_records
-from interrobot.experiments.inits import INITS, sources_of, transferred_samples
-from interrobot.experiments.registry import EXPERIMENTS
-from interrobot.experiments.runs import RunSpec
-from interrobot.experiments.store import Store
-from interrobot.experiments.suite.e6 import meets_goal, summary
+from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.analysis.groups import group_records
+from interrobot.engine.inits import INITS, sources_of, transferred_samples
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
+from interrobot.studies.transfer_methods.e6 import meets_goal, summary
 
 from .records import record as _rec
 from .small_transfer import SMALL
@@ -92,10 +92,10 @@ def test_transfer_command_offers_the_methods_beyond_the_paper():
 
 
 def test_e6_diagnosis_map_error_by_group_agrees_with_the_runs_figure(store):
-    from interrobot.experiments.inits import heldout_map_error
-    from interrobot.experiments.registry import Experiment
-    from interrobot.experiments.report import ReportContext
-    from interrobot.experiments.suite.e6 import diagnosis
+    from interrobot.analysis.experiment import Experiment
+    from interrobot.analysis.report import ReportContext
+    from interrobot.engine.inits import heldout_map_error
+    from interrobot.studies.transfer_methods.e6 import diagnosis
 
     exp = Experiment(name="T", title="t", pairs=(("youbot", "planar2"),), stars=("1",),
                      inits=("scratch", "transfer-pa"), latent_dims=(5,), planar=True)  # fmt: skip

@@ -10,8 +10,8 @@ from sklearn.base import BaseEstimator, clone
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners.lwpr import LWPR
-from interrobot.learners.residual import ResidualLearner, residual_on
 from interrobot.learning import LearnerFeedForward
+from interrobot.studies.transfer_methods.residual import ResidualLearner, residual_on
 from interrobot.transfer import PCAProcrustes
 from interrobot.transfer.methods import (
     combine_sources,

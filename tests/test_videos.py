@@ -8,12 +8,12 @@ import json
 import numpy as np
 import pytest
 
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
+from interrobot.analysis.groups import group_records
+from interrobot.analysis.report import ReportContext
 from interrobot.cli import main
+from interrobot.engine.store import Store
 from interrobot.exceptions import RenderBackendError
-from interrobot.experiments.groups import group_records
-from interrobot.experiments.registry import EXPERIMENTS, Experiment
-from interrobot.experiments.report import ReportContext
-from interrobot.experiments.store import Store
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 
@@ -83,8 +83,8 @@ def test_e4_video_beside_its_png_and_linked(tmp_path, monkeypatch):
     import functools
 
     import interrobot.render as render
-    from interrobot.experiments.runner import run_grid
-    from interrobot.experiments.suite.e1 import _first_trial_video
+    from interrobot.engine.runner import run_grid
+    from interrobot.studies.paper.e1 import _first_trial_video
 
     _backend_or_skip()
     exp = _planar2_experiment()
@@ -105,8 +105,8 @@ def test_e4_video_beside_its_png_and_linked(tmp_path, monkeypatch):
 
 
 def test_e4_video_missing_backend_is_a_note_not_a_failure(monkeypatch, tmp_path):
-    import interrobot.experiments.figures as figures
-    from interrobot.experiments.suite.e1 import _first_trial_video
+    import interrobot.analysis.figures as figures
+    from interrobot.studies.paper.e1 import _first_trial_video
 
     def no_gl(*args, **kwargs):
         raise RenderBackendError("no headless OpenGL: install libegl1 or libosmesa6")

@@ -13,11 +13,13 @@ import argparse
 import importlib
 import sys
 
+from interrobot import studies
 from interrobot.commands import COMMANDS
 from interrobot.exceptions import InterrobotError
 
 
 def build_parser() -> argparse.ArgumentParser:
+    studies.load()  # the studies' experiments, initialisations and learners: the choices offered
     parser = argparse.ArgumentParser(
         prog="interrobot",
         description=(

@@ -13,8 +13,8 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from interrobot.exceptions import InvalidInputError, SimulationDivergedError
-from interrobot.storage import save_npz_atomic
+from interrobot.exceptions import CorruptFileError, InvalidInputError, SimulationDivergedError
+from interrobot.storage import load_npz_checked, save_npz_atomic
 from interrobot.trajectories import JointTrajectory
 
 
@@ -134,8 +134,6 @@ class TrialLog:
     @classmethod
     def load(cls, path: str | os.PathLike) -> TrialLog:
         """Read a log written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
-        from interrobot.exceptions import CorruptFileError
-        from interrobot.storage import load_npz_checked
 
         names = [f.name for f in fields(cls)]
         kw = load_npz_checked(path, names)

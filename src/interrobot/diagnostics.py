@@ -16,6 +16,7 @@ import numpy as np
 from sklearn.base import clone
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.transfer import normalised_mse
 
 #: Variable groups of a transfer-domain row x = (q, q̇, q̈, τ), n columns each.
 GROUPS = ("q", "qd", "qdd", "tau")
@@ -41,7 +42,6 @@ def group_nmse(X_true: np.ndarray, X_pred: np.ndarray) -> dict[str, float]:
     Per column: mean squared error / variance of the true column (1 for a constant column, as
     :func:`interrobot.transfer.normalised_mse`); then the mean over the group's n columns.
     """
-    from interrobot.transfer import normalised_mse
 
     X_true = np.asarray(X_true, dtype=float)
     X_pred = np.asarray(X_pred, dtype=float)
@@ -75,7 +75,6 @@ def heldout_group_nmse(
     m = clone(fmap).fit(X_source[~test], X_target[~test])
     pred = m.transform(X_source[test])
     out = group_nmse(X_target[test], pred)
-    from interrobot.transfer import normalised_mse
 
     out["all"] = float(np.mean(normalised_mse(X_target[test], pred)))
     return out

@@ -12,9 +12,16 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from sklearn.utils.validation import check_is_fitted
 
 from interrobot.control import FeedForward, TrialLog, TrialMetrics, run_trial
-from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.exceptions import (
+    CorruptFileError,
+    InvalidInputError,
+    InvalidParameterError,
+    NotFittedError,
+)
+from interrobot.storage import load_npz_checked, save_npz_atomic
 from interrobot.trajectories import (
     JointTrajectory,
     babbling_waypoints,
@@ -35,7 +42,7 @@ class LearnerFeedForward(FeedForward):
 
     def __init__(self, learner) -> None:
         self.learner = learner
-        self.fitted = _is_fitted(learner)
+        self.fitted = is_fitted(learner)
         # Learners with single-sample fast paths (LWPR) skip the batch conversions, and one
         # with a fused update-and-predict call (LWPR) makes a control period one kernel call.
         self._predict_one = getattr(learner, "predict_one", None)
@@ -68,10 +75,9 @@ class LearnerFeedForward(FeedForward):
         return u
 
 
-def _is_fitted(learner) -> bool:
+def is_fitted(learner) -> bool:
+    """Whether the learner has learned anything (scikit-learn's fitted-attribute check)."""
     try:
-        from sklearn.utils.validation import check_is_fitted
-
         check_is_fitted(learner)
         return True
     except Exception:  # noqa: BLE001 - sklearn raises its own NotFittedError or TypeError
@@ -204,16 +210,11 @@ class BabblingData:
         return BabblingData(self.X[keep], self.tau[keep], self.x_ee[keep], self.session[keep])
 
     def save(self, path) -> None:
-        from interrobot.storage import save_npz_atomic
-
         save_npz_atomic(path, X=self.X, tau=self.tau, x_ee=self.x_ee, session=self.session)
 
     @classmethod
     def load(cls, path) -> BabblingData:
         """Read a file written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
-        from interrobot.exceptions import CorruptFileError
-        from interrobot.storage import load_npz_checked
-
         a = load_npz_checked(path, ("X", "tau", "x_ee", "session"))
         m = len(a["X"])
         ok = (
@@ -228,6 +229,11 @@ class BabblingData:
         if not ok:
             raise CorruptFileError(f"{path}: babbling arrays of inconsistent shape or non-finite")
         return cls(a["X"], a["tau"], a["x_ee"], a["session"])
+
+
+#: Babbling lines per star (0.6 s each): 2 × 12 × 0.6 s = 14.4 s, 1440 samples per robot.
+BABBLE_LINES = 12
+LINE_TIME = 0.6
 
 
 def babbling_lines(
@@ -278,27 +284,3 @@ def pretrain(learner, X: np.ndarray, y: np.ndarray):
         raise NotFittedError("no samples to initialise the learner with")
     learner.partial_fit(X, y)
     return learner
-
-
-def compile_learner_kernels(names: Sequence[str], robot: str = "youbot") -> None:
-    """Make each named learner (or variant) do what a run does — a batch fit, then the control
-    loop's calls — on a few synthetic samples of ``robot``'s size, so that numba compiles its
-    kernels (or loads them from its on-disk cache) before the real work: once here rather than
-    in every worker process at the start of its first run."""
-    from interrobot.learners import make_learner
-    from interrobot.robots import load_robot
-    from interrobot.scenarios import star_trajectory
-
-    arm = load_robot(robot)
-    traj = star_trajectory(arm, robot, "1")
-    n = arm.n_dof
-    rng = np.random.default_rng(0)
-    X = traj.q[0] + 0.01 * rng.standard_normal((8, n))
-    for name in dict.fromkeys(names):
-        ff = LearnerFeedForward(make_learner(robot, traj, name))
-        ff.learner.partial_fit(np.hstack([X, 0 * X, 0 * X]), 0.1 * X)
-        ff.fitted = True
-        zero = np.zeros(n)
-        ff.predict(X[0], zero, zero)
-        ff.update(X[1], zero, zero, 0.1 * X[1])
-        ff.update_predict(X[2], zero, zero, 0.1 * X[2], X[3], zero, zero)

@@ -3,13 +3,14 @@ experiments.
 
 Each kind keeps one :class:`Registry`; its entries are added beside their code (a module plus one
 ``REGISTRY.add(...)`` line), and everything that offers a choice reads the registry: the CLI's
-``choices``, :class:`~interrobot.experiments.runs.RunSpec` validation, the runner and the report.
+``choices``, :class:`~interrobot.engine.runs.RunSpec` validation, the runner and the report.
 No other module spells an entry's name.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import importlib
+from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
 
 from interrobot.exceptions import InvalidParameterError
@@ -89,3 +90,26 @@ class Registry(Generic[T]):
 
     def items(self) -> list[tuple[str, T]]:
         return [(n, self.get(n)) for n in self.names()]
+
+
+#: Modules whose import registers entries beyond the package's own (the studies, a user's
+#: plugins): worker processes import them before their first task.
+_PLUGIN_MODULES: list[str] = []
+
+
+def add_plugin_module(name: str) -> None:
+    """Record ``name`` (an imported module that registers entries) for worker processes."""
+    if name not in _PLUGIN_MODULES:
+        _PLUGIN_MODULES.append(name)
+
+
+def plugin_modules() -> tuple[str, ...]:
+    """The modules recorded by :func:`add_plugin_module`, in order."""
+    return tuple(_PLUGIN_MODULES)
+
+
+def import_plugins(names: Iterable[str]) -> None:
+    """Import each named module (a worker's start: its entries get registered there too)."""
+    for name in names:
+        importlib.import_module(name)
+        add_plugin_module(name)

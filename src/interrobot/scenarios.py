@@ -7,7 +7,8 @@ import numpy as np
 
 from interrobot.exceptions import InvalidParameterError
 from interrobot.robots import get_spec, load_robot, robot_key
-from interrobot.trajectories import JointTrajectory, joint_trajectory, star_path
+from interrobot.robots import robot_names as all_names
+from interrobot.trajectories import JointTrajectory, joint_trajectory, peak_speeds, star_path
 
 
 def star_spec(robot_name: str, star: str):
@@ -59,8 +60,6 @@ def star_speeds(robot_names: list[str] | None = None) -> list[dict]:
         furthest over its limit, else the fastest), ``peak`` [rad/s], ``limit`` [rad/s, inf:
         none stated], ``exceeds`` (bool).
     """
-    from interrobot.robots import robot_names as all_names
-    from interrobot.trajectories import peak_speeds
 
     rows = []
     for name in robot_names or all_names():

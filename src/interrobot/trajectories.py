@@ -18,8 +18,39 @@ from interrobot.exceptions import (
     InvalidInputError,
     InvalidParameterError,
     UnreachableTargetError,
+    VelocityLimitError,
+    VelocityLimitWarning,
 )
-from interrobot.robots.spec import StarSpec
+
+
+@dataclass(frozen=True)
+class StarSpec:
+    """A 'star' task: 7 straight rays from a centre, in a plane, tracked out and back.
+
+    center: Star centre in the robot's base frame [m], shape (3,).
+    rotation: Rotation matrix whose first two columns span the star's plane (its third column is
+        the plane normal), shape (3, 3).
+    ray_length: Length of every ray [m].
+    half_ray_time: Duration of one half ray (out, or back) [s].
+    n_rays: Number of rays, 2*pi*k/n_rays apart.
+    first_angle: Angle of the first ray in the plane [rad].
+    """
+
+    center: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]
+    ray_length: float
+    half_ray_time: float = 0.6
+    n_rays: int = 7
+    first_angle: float = 0.0
+
+    @property
+    def center_array(self) -> np.ndarray:
+        return np.asarray(self.center, dtype=float)
+
+    @property
+    def rotation_matrix(self) -> np.ndarray:
+        return np.asarray(self.rotation, dtype=float)
+
 
 
 def minimum_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -258,7 +289,6 @@ def check_speed(robot, traj: JointTrajectory, *, what: str = "trajectory", stric
     """
     import warnings
 
-    from interrobot.exceptions import VelocityLimitError, VelocityLimitWarning
 
     peak, when = peak_speeds(traj)
     limits = np.asarray(robot.velocity_limits, dtype=float)

@@ -11,7 +11,15 @@ import shutil
 import sys
 from collections.abc import Callable
 
+from interrobot.analysis.metrics import LAST_TRIALS
+from interrobot.analysis.run_summary import describe, render_run_video, write_run_outputs
+from interrobot.engine.interrupts import parse_dask_address
+from interrobot.engine.runs import compile_learner_kernels, run
+from interrobot.engine.spec import BASELINE
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
+from interrobot.learners import LEARNERS
+from interrobot.learners.base import canonical_learner
 from interrobot.storage import atomic_path
 
 # -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
@@ -98,9 +106,8 @@ def format_seeds(seeds: tuple[int, ...]) -> str:
 
 
 def dask_type(text: str) -> str:
-    """``--dask``: parsed by :func:`interrobot.experiments.runner.parse_dask_address` (the
+    """``--dask``: parsed by :func:`interrobot.engine.runner.parse_dask_address` (the
     address is kept as given; the runner parses it again)."""
-    from interrobot.experiments.interrupts import parse_dask_address
 
     try:
         parse_dask_address(text)
@@ -195,7 +202,6 @@ def add_star(p: argparse.ArgumentParser) -> None:
 
 
 def add_learning(p: argparse.ArgumentParser) -> None:
-    from interrobot.learners import LEARNERS
 
     p.add_argument(
         "--trials", type=trials_type, default=30, help="online trials, 5-10000 (default 30)"
@@ -213,8 +219,6 @@ def add_learning(p: argparse.ArgumentParser) -> None:
 def learner_type(text: str) -> str:
     """An argparse ``type=`` for a registered learner or a variant ``NAME:param=value,...``
     (its setting names are checked when the learner is built, before any work)."""
-    from interrobot.learners import LEARNERS
-    from interrobot.learners.base import canonical_learner
 
     try:
         LEARNERS.get(text)
@@ -258,7 +262,6 @@ def add_seed_out(p: argparse.ArgumentParser, default_out: str) -> None:
 
 
 def check_trials(args: argparse.Namespace) -> None:
-    from interrobot.experiments.metrics import LAST_TRIALS
 
     if not LAST_TRIALS <= args.trials <= 10_000:
         raise InvalidParameterError(
@@ -292,7 +295,6 @@ def warm_up_learners(names) -> None:
     Once per learner and process."""
     import threading
 
-    from interrobot.learning import compile_learner_kernels
 
     names = [n for n in dict.fromkeys(names) if n not in _WARMED]
     if not names:
@@ -316,7 +318,6 @@ def warm_up_learners(names) -> None:
 
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
     """A run (or its stored record) with a progress bar over its trials."""
-    from interrobot.experiments.runs import run
 
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
@@ -338,11 +339,6 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     ``extra_fn(store, record) -> dict`` adds fields to config.json. With ``args.video`` (a panel
     size) also first_last.mp4, the first and the last trial side by side.
     """
-    from interrobot.commands.render import parse_size
-    from interrobot.experiments.run_summary import describe, write_run_outputs
-    from interrobot.experiments.runs import BASELINE
-    from interrobot.experiments.store import Store
-    from interrobot.learners import LEARNERS
 
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")
@@ -371,8 +367,18 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     print(describe(spec, summary))
     print(f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, {file_name}")
     if video_size is not None:
-        from interrobot.experiments.run_summary import render_run_video
 
         info = render_run_video(store, spec, os.path.join(args.out, "first_last.mp4"), video_size)
         print(f"wrote {info.path} ({info.n_frames} frames, {info.wall_time:.1f} s)")
     return summary
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> (640, 480)."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InvalidParameterError(
+            f"--size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
+        ) from None
+    return w, h

@@ -6,6 +6,8 @@ import argparse
 import os
 
 from interrobot.commands._common import add_cache, add_robot, add_seed_out, prepare_out
+from interrobot.engine.store import Store
+from interrobot.robots import get_spec
 
 
 def add_parser(sub) -> None:
@@ -26,8 +28,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.store import Store
-    from interrobot.robots import get_spec
 
     get_spec(args.robot)
     prepare_out(args.out)

@@ -6,6 +6,9 @@ import argparse
 import os
 
 from interrobot.commands._common import add_cache, add_robot, add_seed_out, prepare_out
+from interrobot.engine.store import Store
+from interrobot.robots import get_spec
+from interrobot.storage import save_npz_atomic
 
 
 def add_parser(sub) -> None:
@@ -27,9 +30,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.store import Store
-    from interrobot.robots import get_spec
-    from interrobot.storage import save_npz_atomic
 
     get_spec(args.source), get_spec(args.target)  # both names checked before any simulation
     prepare_out(args.out)

@@ -14,10 +14,11 @@ from interrobot.commands._common import (
     check_trials,
     learn_and_report,
 )
+from interrobot.engine.inits import INITS
+from interrobot.engine.spec import RunSpec
 
 
 def add_parser(sub) -> None:
-    from interrobot.experiments.inits import INITS
 
     own = [n for n in INITS.names() if not INITS.get(n).needs_source]
     p = sub.add_parser(
@@ -50,7 +51,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.runs import RunSpec
 
     check_trials(args)
     spec = RunSpec(

@@ -10,8 +10,14 @@ from __future__ import annotations
 import argparse
 import os
 
-from interrobot.commands._common import prepare_out_file
+from interrobot.commands._common import parse_size, prepare_out_file
+from interrobot.control import TrialLog
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
+from interrobot.render import comparison_frame, render_comparison
+from interrobot.robots import load_robot
+from interrobot.storage import read_record
 
 EXAMPLES = """examples:
   interrobot track youbot --star 2 --out results/track
@@ -71,20 +77,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``"640x480"`` -> (640, 480)."""
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise InvalidParameterError(
-            f"--size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
-        ) from None
-    return w, h
-
-
 def load_log(ref: str, store_root: str | None):
     """(label, TrialLog) of a log reference: a file, a folder with trial.npz, or a run key."""
-    from interrobot.control import TrialLog
 
     if store_root is None:
         path = os.path.join(ref, "trial.npz") if os.path.isdir(ref) else ref
@@ -93,9 +87,6 @@ def load_log(ref: str, store_root: str | None):
         log = TrialLog.load(path)  # a file that is not a trial log: CorruptFileError
         name = os.path.basename(os.path.dirname(os.path.abspath(path)))
         return name, log
-    from interrobot.experiments.runs import RunSpec
-    from interrobot.experiments.store import Store
-    from interrobot.storage import read_record
 
     key, _, which = ref.partition(":")
     which = which or "first"
@@ -119,8 +110,6 @@ def load_log(ref: str, store_root: str | None):
 
 def run(args: argparse.Namespace) -> int:
     """Render the logs of ``args`` (see :func:`add_parser`); returns the exit status."""
-    from interrobot.render import comparison_frame, render_comparison
-    from interrobot.robots import load_robot
 
     size = parse_size(args.size)
     refs = [args.log, *args.compare]

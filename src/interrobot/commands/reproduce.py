@@ -8,6 +8,9 @@ import shlex
 import sys
 import time
 
+from interrobot.analysis.experiment import experiment_names, get_experiments
+from interrobot.analysis.own import card_experiment
+from interrobot.analysis.report import write_report
 from interrobot.commands._common import (
     add_learning,
     add_source_trials,
@@ -19,11 +22,12 @@ from interrobot.commands._common import (
     warm_up_learners,
     workers_type,
 )
+from interrobot.engine.runner import run_grid
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
 
 
 def add_parser(sub) -> None:
-    from interrobot.experiments.registry import experiment_names, get_experiments
 
     names = experiment_names()
     default = " ".join(e.name for e in get_experiments(None))
@@ -87,14 +91,9 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.registry import get_experiments
-    from interrobot.experiments.report import write_report
-    from interrobot.experiments.runner import run_grid
-    from interrobot.experiments.store import Store
 
     check_trials(args)
     if args.target is not None:
-        from interrobot.experiments.own import card_experiment
 
         if args.experiments or args.quick:
             raise InvalidParameterError("--target runs its own grid: give no experiments/--quick")

@@ -6,6 +6,9 @@ import argparse
 
 import numpy as np
 
+from interrobot.robots import get_spec, load_robot, robot_names
+from interrobot.scenarios import format_star_speeds, star_speeds
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -30,8 +33,6 @@ def _star_text(spec) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.robots import get_spec, load_robot, robot_names
-    from interrobot.scenarios import format_star_speeds, star_speeds
 
     rows = []
     for name in robot_names():

@@ -6,6 +6,13 @@ import argparse
 import os
 
 from interrobot.commands._common import prepare_out_file
+from interrobot.control import OracleFeedForward, run_trial
+from interrobot.exceptions import InterrobotError, InvalidParameterError
+from interrobot.robots import autosetup
+from interrobot.robots.card import load_card, write_card
+from interrobot.robots.robot import Robot
+from interrobot.robots.spec import PIDGains
+from interrobot.trajectories import joint_trajectory, star_path
 
 
 def add_parser(sub) -> None:
@@ -43,11 +50,6 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the card, printing each automatic choice and its check (over 60 lines: the choices
     are printed in the order they are made, each beside the step that makes it)."""
-    from interrobot.exceptions import InvalidParameterError
-    from interrobot.robots import autosetup
-    from interrobot.robots.card import load_card, write_card
-    from interrobot.robots.robot import Robot
-    from interrobot.robots.spec import PIDGains
 
     out = args.out if args.out is not None else os.path.splitext(args.mjcf)[0] + ".toml"
     if not out.lower().endswith(".toml"):
@@ -118,10 +120,6 @@ def _gains(robot, stars: dict, omega: float):
     """Gains from :func:`autosetup.choose_pid`, lowered (ω × 0.7) until a PID-only and an oracle
     trial on every star are stable and within the torque limits; returns the choice and one line
     per star with the two errors."""
-    from interrobot.control import OracleFeedForward, run_trial
-    from interrobot.exceptions import InterrobotError
-    from interrobot.robots import autosetup
-    from interrobot.trajectories import joint_trajectory, star_path
 
     trajs = {k: joint_trajectory(robot, star_path(s)) for k, s in stars.items()}
     for _attempt in range(5):

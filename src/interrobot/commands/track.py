@@ -6,6 +6,11 @@ import argparse
 import os
 
 from interrobot.commands._common import add_robot, add_seed_out, add_star, prepare_out
+from interrobot.control import FeedForward, OracleFeedForward, run_trial
+from interrobot.plotting import plot_tracking
+from interrobot.robots import load_robot
+from interrobot.scenarios import star_trajectory
+from interrobot.storage import write_json
 
 
 def add_parser(sub) -> None:
@@ -29,11 +34,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.control import FeedForward, OracleFeedForward, run_trial
-    from interrobot.plotting import plot_tracking
-    from interrobot.robots import load_robot
-    from interrobot.scenarios import star_trajectory
-    from interrobot.storage import write_json
 
     robot = load_robot(args.robot)
     prepare_out(args.out)

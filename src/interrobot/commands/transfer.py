@@ -17,10 +17,15 @@ from interrobot.commands._common import (
     latent_dim_type,
     learn_and_report,
 )
+from interrobot.engine.inits import INITS, transferred_samples
+from interrobot.engine.spec import RunSpec
+from interrobot.plotting import plot_transferred_joints
+from interrobot.robots import get_spec, load_robot
+from interrobot.transfer import MAPS
+from interrobot.transfer.base import resolve_latent_dim
 
 
 def add_parser(sub) -> None:
-    from interrobot.transfer import MAPS
 
     p = sub.add_parser(
         "transfer",
@@ -42,7 +47,6 @@ def add_parser(sub) -> None:
         default="pa",
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
-    from interrobot.experiments.inits import INITS
 
     methods = [n for n in INITS.names() if INITS.get(n).transfer and not INITS.get(n).diagnostic]
     p.add_argument(
@@ -64,7 +68,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.runs import RunSpec
 
     check_trials(args)
     spec = RunSpec(
@@ -92,8 +95,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_latent_dim(spec) -> None:
-    from interrobot.robots import get_spec, load_robot
-    from interrobot.transfer.base import resolve_latent_dim
 
     get_spec(spec.source)
     resolve_latent_dim(
@@ -103,8 +104,6 @@ def _check_latent_dim(spec) -> None:
 
 def _map_outputs(args, spec, store) -> dict:
     """transferred_joints.png (Fig. 6b), and the map's statistics for config.json."""
-    from interrobot.experiments.inits import INITS, transferred_samples
-    from interrobot.plotting import plot_transferred_joints
 
     X_hat, _, stats = transferred_samples(store, spec)
     n = X_hat.shape[1] // 3

@@ -7,18 +7,28 @@ from interrobot.learners.base import (
     LEARNERS,
     Learner,
     LearnerEntry,
+    declared_settings,
     make_learner,
     norm_in_for,
     save_learner,
 )
-from interrobot.learners.lgp import LocalGPR, default_lgp
-from interrobot.learners.lwpr import LWPR, default_lwpr
-from interrobot.learners.rff import ISSGPR, RFFRegressor, default_issgpr
+from interrobot.learners.lgp import LocalGPR, default_lgp, lgp_settings
+from interrobot.learners.lwpr import LWPR, default_lwpr, lwpr_settings
+from interrobot.learners.rff import ISSGPR, RFFRegressor, default_issgpr, issgpr_settings
+
+#: Settings the factories derive from the task: input ranges and torque limits.
+_SCALES = ("norm_in", "norm_out")
 
 LEARNERS.add(
     "lwpr",
     LearnerEntry(
-        default_lwpr, "LWPR", "learner.npz", "LWPR, the paper's learner, Table I settings", LWPR
+        default_lwpr,
+        "LWPR",
+        "learner.npz",
+        "LWPR, the paper's learner, Table I settings",
+        LWPR,
+        lwpr_settings,
+        ("norm_in",),
     ),
 )
 LEARNERS.add(
@@ -29,6 +39,8 @@ LEARNERS.add(
         "learner.npz",
         "incremental sparse spectrum GP (Gijsberts & Metta 2013), ML-II on the first batch",
         ISSGPR,
+        issgpr_settings,
+        _SCALES,
     ),
 )
 # The name 0.1.0 used for the random-feature learner, which I-SSGPR now is.
@@ -41,6 +53,8 @@ LEARNERS.add(
         "learner.npz",
         "local GP regression (Nguyen-Tuong et al. 2009)",
         LocalGPR,
+        lgp_settings,
+        _SCALES,
     ),
 )
 
@@ -52,6 +66,7 @@ __all__ = [
     "ISSGPR",
     "LocalGPR",
     "RFFRegressor",
+    "declared_settings",
     "make_learner",
     "norm_in_for",
     "save_learner",

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
+from interrobot.storage import json_types, save_npz_atomic
 
 #: Bounds of the marginal-likelihood search, in normalised units (inputs / norm_in, outputs
 #: standardised): wide enough for every robot, narrow enough that L-BFGS-B never leaves the
@@ -286,7 +287,6 @@ class KernelEstimatorMixin:
              "noise_var", "n_samples_seen")  # fmt: skip
 
     def _save_npz(self, path, arrays: dict[str, np.ndarray], **extra: Any) -> None:
-        from interrobot.storage import json_types, save_npz_atomic
 
         meta = dict(
             format=self._file_format,

@@ -14,6 +14,7 @@ import io
 import json
 import os
 import zipfile
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -54,8 +55,16 @@ def checksum(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def read(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The checked meta dict and arrays of a model file.
+#: The estimator's own check of its hyper-parameters, ``(params, n_in, n_out) -> params``
+#: (``LWPR``'s; passed in by its ``load``, which imports this module).
+Validator = Callable[[dict[str, Any], int, int], dict[str, Any]]
+
+
+def read(
+    path: str | os.PathLike, validated: Validator, param_names: set[str]
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The checked meta dict and arrays of a model file; ``validated`` checks the stored
+    hyper-parameters, whose names must be ``param_names``.
 
     File-system errors (missing file, a folder, no permission) propagate as ``OSError``; every
     problem with the content raises :class:`InvalidInputError`.
@@ -70,7 +79,7 @@ def read(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]
     except _Bad as exc:
         raise InvalidInputError(f"{shown}: not an {FILE_FORMAT} file ({_one_line(exc)})") from None
     try:
-        meta = _check(arrays)
+        meta = _check(arrays, validated, param_names)
     except _Bad as exc:
         raise InvalidInputError(f"{shown}: invalid {FILE_FORMAT} file: {_one_line(exc)}") from None
     return meta, arrays
@@ -131,7 +140,9 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())[:300] or type(exc).__name__
 
 
-def _check(arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+def _check(
+    arrays: dict[str, np.ndarray], validated: Validator, expected: set[str]
+) -> dict[str, Any]:
     """Check checksum, meta, parameters, shapes, dtypes and ranges; returns the meta dict."""
     meta = _check_meta(arrays["meta_json"])
     if CHECKSUM_KEY in arrays:
@@ -151,15 +162,12 @@ def _check(arrays: dict[str, np.ndarray]) -> dict[str, Any]:
             f"n_features_in={n}, n_outputs={n_out} do not match the arrays (rf_c has shape "
             f"{c.shape}, norm_in {n_in}, norm_out {n_o})",
         )
-    from interrobot.learners.lwpr import LWPR, _validated  # lwpr imports this module
-
     params = meta["params"]
-    expected = set(LWPR().get_params())
     if set(params) != expected:
         odd = sorted(set(params) ^ expected)
         raise _Bad("meta_json", f"params: unexpected or missing names {odd}")
     try:
-        _validated(params, n, n_out)
+        validated(params, n, n_out)
     except InvalidParameterError as exc:
         raise _Bad("meta_json", f"params: {exc}") from None
 
@@ -197,7 +205,7 @@ def _check(arrays: dict[str, np.ndarray]) -> dict[str, Any]:
             raise _Bad(name, "has non-finite values (NaN or inf)")
     if cap < 1:
         raise _Bad("rf_c", "has no RF slot (expected at least 1)")
-    _check_setup(arrays, n, n_out)
+    _check_setup(arrays, n, n_out, validated)
     _check_state(arrays, n, cap)
     return meta
 
@@ -236,11 +244,9 @@ def _dtype(arrays: dict[str, np.ndarray], name: str, dtype: type) -> None:
         raise _Bad(name, f"has dtype {arrays[name].dtype.str}, expected {np.dtype(dtype).name}")
 
 
-def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int) -> None:
+def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: Validator) -> None:
     """The kernels' parameter vector and initial metric, checked with the estimator's own rules
     (they are the validated parameters at the last fit, which later set_params may not match)."""
-    from interrobot.learners.lwpr import _validated  # lwpr imports this module
-
     fprm = arrays["fprm"]
     for slot, name in (
         (K.F_DIAG_ONLY, "diag_only"),
@@ -271,7 +277,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int) -> None:
         init_alpha=arrays["init_alpha"],
     )
     try:
-        p = _validated(as_params, n, n_out)
+        p = validated(as_params, n, n_out)
     except InvalidParameterError as exc:
         names = ("norm_in", "norm_out", "init_D", "init_alpha")
         field = next((k for k in names if str(exc).startswith(k)), "fprm")

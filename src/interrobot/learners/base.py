@@ -18,6 +18,7 @@ import numpy as np
 
 from interrobot.exceptions import InvalidParameterError
 from interrobot.registry import Registry
+from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
 from interrobot.storage import atomic_path
 from interrobot.trajectories import JointTrajectory
@@ -52,6 +53,12 @@ class LearnerEntry:
     description: One line for ``--help``.
     estimator: The class the factory builds, if known: a variant's settings are then checked
         when its name is looked up (the CLI's parsing), not only when the learner is built.
+    settings: ``robot spec -> dict``: the settings the factory gives ``estimator`` for a robot
+        beyond its class defaults, except those derived from the task's data. With
+        ``estimator`` it declares the learner's settings without building a robot or a
+        trajectory (:func:`declared_settings`: the store's staleness check).
+    task_params: Settings the factory derives from the task (input and output scales): a
+        function of the run's robot and star, which its key names already.
     """
 
     factory: Callable[[RobotSpec, JointTrajectory], Learner]
@@ -59,6 +66,8 @@ class LearnerEntry:
     file_name: str = "learner.pkl"
     description: str = ""
     estimator: type | None = None
+    settings: Callable[[RobotSpec], dict] | None = None
+    task_params: tuple[str, ...] = ()
 
 
 def _variant(name: str) -> LearnerEntry | None:
@@ -88,9 +97,16 @@ def _variant(name: str) -> LearnerEntry | None:
     def factory(spec: RobotSpec, traj: JointTrajectory) -> Learner:
         return changed(entry.factory(spec, traj))
 
+    declared = None
+    if entry.settings is not None:
+
+        def declared(spec: RobotSpec) -> dict:
+            return {**entry.settings(spec), **settings}
+
     text = ", ".join(f"{k}={v}" for k, v in settings.items())
     return LearnerEntry(factory, f"{entry.label} ({text})", entry.file_name,
-                        f"{entry.description}; with {text}", entry.estimator)  # fmt: skip
+                        f"{entry.description}; with {text}", entry.estimator, declared,
+                        entry.task_params)  # fmt: skip
 
 
 def parse_variant(name: str) -> tuple[str, dict[str, Any]]:
@@ -132,10 +148,20 @@ LEARNERS: Registry[LearnerEntry] = Registry("learner", fallback=_variant)
 
 def make_learner(robot: str | RobotSpec, traj: JointTrajectory, kind: str = "lwpr") -> Learner:
     """The registered learner ``kind`` with its default settings for ``robot`` and ``traj``."""
-    from interrobot.robots import get_spec
-
     spec = get_spec(robot) if isinstance(robot, str) else robot
     return LEARNERS.get(kind).factory(spec, traj)
+
+
+def declared_settings(robot: str | RobotSpec, kind: str) -> tuple[dict, tuple[str, ...]] | None:
+    """The settings (``get_params()``) the registered learner ``kind`` has for ``robot``, except
+    the task-derived ones, and the names of those; None when the entry does not declare them
+    (no ``estimator`` or ``settings``: only building it tells)."""
+    entry = LEARNERS.get(kind)
+    if entry.estimator is None or entry.settings is None:
+        return None
+    spec = get_spec(robot) if isinstance(robot, str) else robot
+    params = {**entry.estimator().get_params(), **entry.settings(spec)}
+    return {k: v for k, v in params.items() if k not in entry.task_params}, entry.task_params
 
 
 def norm_in_for(traj: JointTrajectory) -> np.ndarray:

@@ -52,6 +52,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
+from interrobot.learners.rff import task_scales
 from interrobot.validation import Integral, Interval, Real, validate_params
 
 __all__ = ["LocalGPR", "default_lgp"]
@@ -581,9 +582,12 @@ def default_lgp(spec, traj) -> LocalGPR:
         spec: The robot's :class:`~interrobot.robots.spec.RobotSpec`.
         traj: The task's :class:`~interrobot.trajectories.JointTrajectory`.
     """
-    from interrobot.learners.rff import task_scales
-
     norm_in, norm_out = task_scales(spec, traj)
+    return LocalGPR(**lgp_settings(spec), norm_in=norm_in, norm_out=norm_out)
+
+
+def lgp_settings(spec) -> dict:
+    """LGP's settings beyond the class defaults (the same for every robot)."""
     # 300 samples per local model and w_gen 0.9 (more, narrower models): chosen by E7-select
     # (arm3, seeds 0-4; docs/learners.md); the class defaults (100, 0.5) were 2.3x worse there.
-    return LocalGPR(max_local=300, w_gen=0.9, norm_in=norm_in, norm_out=norm_out)
+    return {"max_local": 300, "w_gen": 0.9}

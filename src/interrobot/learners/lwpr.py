@@ -32,6 +32,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.learners.base import norm_in_for
 from interrobot.storage import json_types, save_npz_atomic
 from interrobot.validation import StrOptions, validate_params
 
@@ -551,7 +552,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         valid model raises :class:`InvalidInputError` naming the file and the bad field.
         File-system errors (missing file, a folder, no permission) raise ``OSError``.
         """
-        meta, arrays = F.read(path)
+        meta, arrays = F.read(path, _validated, set(cls().get_params()))
         model = cls(**meta["params"])
         model.n_features_in_ = meta["n_features_in"]
         model.n_outputs_ = meta["n_outputs"]
@@ -916,8 +917,12 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     return p
 
 
+def lwpr_settings(spec) -> dict:
+    """The robot's LWPR settings beyond the class defaults: Table I's ``init_D`` and
+    ``init_alpha`` (a card's ``[lwpr]`` section)."""
+    return {"init_D": spec.lwpr_init_D, "init_alpha": spec.lwpr_init_alpha}
+
+
 def default_lwpr(spec, traj) -> LWPR:
     """LWPR with the paper's Table I settings of the robot, inputs scaled by the task's ranges."""
-    from interrobot.learners.base import norm_in_for
-
-    return LWPR(init_D=spec.lwpr_init_D, init_alpha=spec.lwpr_init_alpha, norm_in=norm_in_for(traj))
+    return LWPR(**lwpr_settings(spec), norm_in=norm_in_for(traj))

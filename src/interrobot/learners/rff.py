@@ -53,6 +53,8 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
+from interrobot.learners.base import norm_in_for
+from interrobot.robots import load_robot
 from interrobot.validation import Integral, Interval, Real, validate_params
 
 __all__ = ["ISSGPR", "RFFRegressor", "default_issgpr", "default_rff"]
@@ -496,8 +498,13 @@ def default_issgpr(spec, traj) -> ISSGPR:
         traj: The task's :class:`~interrobot.trajectories.JointTrajectory`.
     """
     norm_in, norm_out = task_scales(spec, traj)
+    return ISSGPR(**issgpr_settings(spec), norm_in=norm_in, norm_out=norm_out)
+
+
+def issgpr_settings(spec) -> dict:
+    """I-SSGPR's settings beyond the class defaults (the same for every robot)."""
     # D = 200 frequencies (400 features): chosen by E7-select (arm3, seeds 0-4; docs/learners.md).
-    return ISSGPR(n_features=200, norm_in=norm_in, norm_out=norm_out)
+    return {"n_features": 200}
 
 
 #: Registry key ``rff`` keeps working: it is I-SSGPR with the defaults above.
@@ -507,9 +514,6 @@ default_rff = default_issgpr
 def task_scales(spec, traj) -> tuple[np.ndarray, np.ndarray]:
     """Input scales (each input's range over the task, a tenth of its group's mean range for
     inputs that barely move) and output scales (the torque limits [N·m]) of a robot's task."""
-    from interrobot.learners.base import norm_in_for
-    from interrobot.robots import load_robot
-
     norm_in = norm_in_for(traj)
     norm_out = np.asarray(load_robot(spec.name).torque_limits, dtype=float).copy()
     return norm_in, norm_out

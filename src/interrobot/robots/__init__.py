@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import os
 
+from interrobot.exceptions import UnknownRobotError
+from interrobot.robots.card import is_card, load_card
+from interrobot.robots.card import robot_key as _key
+from interrobot.robots.registry import ROBOTS
 from interrobot.robots.robot import Robot, StepResult
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
 
@@ -22,7 +26,6 @@ __all__ = [
 
 def robot_names() -> list[str]:
     """Names of the robots in the registry."""
-    from interrobot.robots.registry import ROBOTS
 
     return ROBOTS.names()
 
@@ -30,15 +33,12 @@ def robot_names() -> list[str]:
 def get_spec(name: str | os.PathLike | RobotSpec) -> RobotSpec:
     """The spec of a robot: a registry name, or the path of a robot card (``*.toml``, see
     :mod:`interrobot.robots.card`); an unknown name lists the valid ones."""
-    from interrobot.robots.card import is_card, load_card
-    from interrobot.robots.registry import ROBOTS
 
     if isinstance(name, RobotSpec):
         return name
     if is_card(name):
         return load_card(name)
     if name not in ROBOTS.names():
-        from interrobot.exceptions import UnknownRobotError
 
         raise UnknownRobotError(
             f"unknown robot {name!r}; valid robots are: {', '.join(ROBOTS.names())}, or the "
@@ -55,6 +55,5 @@ def load_robot(name: str | os.PathLike | RobotSpec, **kwargs) -> Robot:
 def robot_key(name: str) -> str:
     """A robot's name in run keys and file names: a registry name, or a card's name and
     content hash (``my_arm-0123456789``)."""
-    from interrobot.robots.card import robot_key as _key
 
     return _key(name)

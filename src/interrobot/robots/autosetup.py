@@ -20,7 +20,9 @@ import mujoco
 import numpy as np
 
 from interrobot.exceptions import UnreachableTargetError
+from interrobot.robots.registry import plane_rotation
 from interrobot.robots.spec import PIDGains, StarSpec
+from interrobot.trajectories import star_path
 
 #: Star placement relative to the shoulder, in units of reach (see the module docstring).
 RAY_FRACTION = 0.16
@@ -136,7 +138,6 @@ def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None)
     Raises:
         UnreachableTargetError: A point is out of reach or too close to a limit or a singularity.
     """
-    from interrobot.trajectories import star_path
 
     if reach is None:
         reach = shoulder_and_reach(robot)[1]
@@ -163,7 +164,6 @@ def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None)
 def choose_stars(robot) -> Choice:
     """Two 7-ray stars placed on the arm as the paper's are on theirs (module docstring), each
     moved in or out and shrunk until IK reaches every point with margin (:func:`check_star`)."""
-    from interrobot.robots.registry import plane_rotation
 
     shoulder, reach = shoulder_and_reach(robot)
     frame = _frame(robot, shoulder, reach, robot.home)

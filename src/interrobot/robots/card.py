@@ -42,7 +42,12 @@ from typing import Any
 import numpy as np
 
 from interrobot.exceptions import InvalidModelError, InvalidParameterError
+from interrobot.robots import autosetup
+from interrobot.robots.mjcf import collect_assets, load_model
+from interrobot.robots.registry import plane_rotation
+from interrobot.robots.robot import Robot
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
+from interrobot.storage import atomic_path
 
 __all__ = [
     "CARD_KEYS",
@@ -123,9 +128,6 @@ def load_card(path: str | os.PathLike) -> RobotSpec:
 
 
 def _parse(path: str, raw: bytes) -> RobotSpec:
-    from interrobot.robots import autosetup
-    from interrobot.robots.mjcf import collect_assets, load_model
-    from interrobot.robots.robot import Robot
 
     where = f"robot card {path!r}"
     try:
@@ -269,7 +271,6 @@ def _pid(table, n: int, where: str) -> PIDGains:
 
 
 def _stars(table, where: str) -> dict[str, StarSpec]:
-    from interrobot.robots.registry import plane_rotation
 
     _check_type(table, dict, "stars", where)
     out = {}
@@ -312,7 +313,6 @@ def _fmt(v) -> str:
 def write_card(path: str | os.PathLike, fields: dict, why: dict[str, str] | None = None) -> None:
     """Write a robot card (TOML) atomically: top-level keys, then ``[pid]``, ``[lwpr]`` and
     ``[stars.N]`` tables, each preceded by its ``why`` line as a comment."""
-    from interrobot.storage import atomic_path
 
     why = why or {}
     lines = ["# interrobot robot card: edit freely (docs/usage.md, 'Your own arm')."]

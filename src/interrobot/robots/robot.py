@@ -23,6 +23,7 @@ from interrobot.exceptions import (
     SimulationDivergedError,
     UnreachableTargetError,
 )
+from interrobot.robots.mjcf import load_model, servo_actuators, torque_limits_from_model
 from interrobot.robots.spec import PIDGains, RobotSpec
 
 
@@ -179,7 +180,6 @@ class Robot:
         """Build a registry robot (see :mod:`interrobot.robots.registry`) or a card's robot
         (:mod:`interrobot.robots.card`; its model is rebuilt from the MJCF text it carries)."""
         if spec.mjcf_xml is not None:
-            from interrobot.robots.mjcf import load_model
 
             model = load_model(spec.mjcf_xml, spec.mjcf_assets, source=f"MJCF {spec.xml!r}")
             kwargs.setdefault("home", spec.home)
@@ -295,7 +295,6 @@ class Robot:
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
-        from interrobot.robots.mjcf import servo_actuators, torque_limits_from_model
 
         m = self.model
         if torque_limits is None:

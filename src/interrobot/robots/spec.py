@@ -8,6 +8,9 @@ from numbers import Real
 import numpy as np
 
 from interrobot.exceptions import InvalidParameterError
+from interrobot.trajectories import StarSpec  # a star is a trajectory; robots name theirs
+
+__all__ = ["PIDGains", "RobotSpec", "StarSpec"]
 
 _GAIN_UNITS = {"p": "N·m/rad", "i": "N·m/(rad·s)", "d": "N·m·s/rad"}
 
@@ -71,35 +74,6 @@ def _gain(name: str, value, unit: str) -> float | tuple[float, ...]:
         f"PID gain {name} must be a finite number >= 0 [{unit}] or a sequence of them (one per "
         f"joint); got {value!r}"
     )
-
-
-@dataclass(frozen=True)
-class StarSpec:
-    """A 'star' task: 7 straight rays from a centre, in a plane, tracked out and back.
-
-    center: Star centre in the robot's base frame [m], shape (3,).
-    rotation: Rotation matrix whose first two columns span the star's plane (its third column is
-        the plane normal), shape (3, 3).
-    ray_length: Length of every ray [m].
-    half_ray_time: Duration of one half ray (out, or back) [s].
-    n_rays: Number of rays, 2*pi*k/n_rays apart.
-    first_angle: Angle of the first ray in the plane [rad].
-    """
-
-    center: tuple[float, float, float]
-    rotation: tuple[tuple[float, float, float], ...]
-    ray_length: float
-    half_ray_time: float = 0.6
-    n_rays: int = 7
-    first_angle: float = 0.0
-
-    @property
-    def center_array(self) -> np.ndarray:
-        return np.asarray(self.center, dtype=float)
-
-    @property
-    def rotation_matrix(self) -> np.ndarray:
-        return np.asarray(self.rotation, dtype=float)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,10 @@ MAPS.add(
 MAPS.add(
     "ridge",
     MapEntry(
-        lambda d, seed: RidgeMap(alpha=0.1), "ridge", "ridge regression, row to row (no d)"
+        lambda d, seed: RidgeMap(alpha=0.1),
+        "ridge",
+        "ridge regression, row to row (no d)",
+        latent=False,
     ),
 )
 MAPS.add(
@@ -46,6 +49,7 @@ MAPS.add(
         lambda d, seed: GroupwiseProcrustes(),
         "grouped-PA",
         "one PCA + PA per variable group q, q̇, q̈, τ",
+        latent=False,
     ),
 )
 

@@ -203,13 +203,16 @@ class MapEntry:
     factory: ``(latent_dim, seed) -> TransferMap`` with the map's default settings.
     label: Short name for figures and tables ("PA", "LPA").
     description: One line for ``--help``.
+    latent: The map works in a latent space of dimension d (checked against both robots'
+        domains before a run); False for maps without one (ridge, group-wise).
     """
 
     factory: Callable[[int, int], TransferMap]
     label: str
     description: str = ""
+    latent: bool = True
 
 
 #: Maps by name. Every map ``m`` also gives the initialisation ``transfer-m``
-#: (:mod:`interrobot.experiments.inits`).
+#: (:mod:`interrobot.engine.inits`).
 MAPS: Registry[MapEntry] = Registry("transfer map")

@@ -7,8 +7,9 @@ source's scratch experience and trial errors, the correspondences) and calls the
 - :func:`pretrain_with_strength`: a prior strength, transferred samples count as a fraction of
   the target's own (b).
 - :func:`map_experience` and :func:`combine_sources`: (multi-source) mapped experience (d).
-- The transferred model kept apart from the online one is ``interrobot.learners.residual`` (c);
-  the maps with better velocity and torque fidelity are in ``transfer.maps`` (e).
+- The transferred model kept apart from the online one (c) is in the transfer-methods study
+  (``interrobot.studies.transfer_methods.residual``); the maps with better velocity and torque
+  fidelity are in ``transfer.maps`` (e).
 """
 
 from __future__ import annotations

@@ -8,8 +8,10 @@ and one claim: does transfer save training time on this arm?
 
 from __future__ import annotations
 
-from interrobot.experiments.claims import claim, fmt_pct, helps, saving_per_seed
-from interrobot.experiments.registry import Experiment
+from interrobot.analysis.claims import claim, fmt_pct, helps, saving_per_seed
+from interrobot.analysis.experiment import Experiment
+from interrobot.robots import get_spec, load_robot
+from interrobot.transfer.base import resolve_latent_dim
 
 __all__ = ["card_experiment"]
 
@@ -52,8 +54,6 @@ def card_experiment(
         maps: Transfer maps (``transfer-<map>`` initialisations).
         latent_dim: Latent dimension d, at most 4 × the smaller robot's DoF.
     """
-    from interrobot.robots import get_spec, load_robot
-    from interrobot.transfer.base import resolve_latent_dim
 
     spec = get_spec(target)
     d = resolve_latent_dim(latent_dim, 4 * load_robot(source).n_dof, 4 * load_robot(target).n_dof)

@@ -7,13 +7,16 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     THRESHOLD_FACTORS,
     convergence_threshold,
     format_trials,
     trials_to_converge,
 )
-from interrobot.experiments.runs import BASELINE, RunSpec
+from interrobot.engine.spec import BASELINE, RunSpec
+from interrobot.plotting import plot_learning_curves
+from interrobot.render import render_first_last
+from interrobot.robots import load_robot
 from interrobot.storage import write_csv, write_json
 
 
@@ -21,7 +24,7 @@ def summarise_run(record: dict, scratch_record: dict, extra: dict | None = None)
     """Convergence of a run against its scratch baseline, with the threshold's sensitivity.
 
     Args:
-        record: The run's record (:func:`interrobot.experiments.runs.run`).
+        record: The run's record (:func:`interrobot.engine.runs.run`).
         scratch_record: The record of the scratch run of the same target and star.
         extra: More fields for the summary (e.g. the map's statistics).
     """
@@ -51,7 +54,6 @@ def write_run_outputs(
 ) -> dict:
     """metrics.csv, learning_curve.png and config.json of a run into ``out``; returns the
     summary written to config.json."""
-    from interrobot.plotting import plot_learning_curves
 
     summary = summarise_run(record, scratch_record, extra)
     write_csv(os.path.join(out, "metrics.csv"), record["trials"])
@@ -86,7 +88,7 @@ def render_run_video(
     from the logs the store kept (rendering never runs inside the control loop).
 
     Args:
-        store: The :class:`~interrobot.experiments.store.Store` holding the finished run.
+        store: The :class:`~interrobot.engine.store.Store` holding the finished run.
         spec: The run.
         path: Output ``.mp4`` (or ``.gif``).
         size: (width, height) of one panel [pixels].
@@ -99,8 +101,6 @@ def render_run_video(
         RenderBackendError: No headless OpenGL or no MP4 encoder (the message says what to
             install).
     """
-    from interrobot.render import render_first_last
-    from interrobot.robots import load_robot
 
     return render_first_last(
         store.first_log(spec),

@@ -7,24 +7,28 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.groups import (
+from interrobot.analysis.experiment import Experiment
+from interrobot.analysis.groups import (
     Groups,
     convergence,
     find_group,
     mean_trials,
     scratch_group,
 )
-from interrobot.experiments.metrics import convergence_threshold
-from interrobot.experiments.registry import Experiment
-from interrobot.experiments.store import Store
-from interrobot.experiments.tables import label, targets
+from interrobot.analysis.metrics import convergence_threshold
+from interrobot.analysis.tables import label, targets
+from interrobot.engine.inits import INITS, transferred_samples
+from interrobot.engine.spec import BASELINE, RunSpec
+from interrobot.engine.store import Store
+from interrobot.plotting import plot_first_trials, plot_transferred_joints, save_figure
+from interrobot.render import render_first_trials
+from interrobot.robots import load_robot
 
 
 def learning_curve_figures(groups: Groups, experiment: Experiment, out: str) -> list[str]:
     """One figure per star: a panel per target, a curve per initialisation (mean, min-max)."""
     import matplotlib.pyplot as plt
 
-    from interrobot.plotting import save_figure
 
     paths = []
     tgts = targets(groups, experiment)
@@ -100,7 +104,6 @@ def latent_sweep_figure(groups: Groups, experiment: Experiment, rows: list[dict]
     """Trials to converge and first-trial error against d, beside scratch."""
     import matplotlib.pyplot as plt
 
-    from interrobot.plotting import save_figure
 
     source, target = experiment.pairs[0]
     star = experiment.stars[0]
@@ -134,8 +137,6 @@ def first_trial_figures(
     """Fig. 6: the first-trial paths of random vs the transfer initialisations (seed 0's runs)
     on ``target``'s ``star``, and the first joints of the source's experience mapped by the
     first transfer initialisation against the target's own (its scratch run's last trial)."""
-    from interrobot.experiments.inits import INITS, transferred_samples
-    from interrobot.plotting import plot_first_trials, plot_transferred_joints
 
     source = next(s for s, t in experiment.pairs if t == target)
     d = experiment.latent_dims[0]
@@ -164,8 +165,6 @@ def _first_trial_logs(store: Store, groups: Groups, experiment: Experiment, targ
                       star: str, inits: list[str]) -> tuple[dict, dict]:  # fmt: skip
     """Label -> first-trial log and init -> RunSpec of seed 0's run (the first record) of each
     of ``inits`` on ``target``'s ``star`` (transfer: from the experiment's source, first d)."""
-    from interrobot.experiments.inits import INITS
-    from interrobot.experiments.runs import BASELINE, RunSpec
 
     source = next(s for s, t in experiment.pairs if t == target)
     d = experiment.latent_dims[0]
@@ -195,8 +194,6 @@ def first_trial_video(
         RenderBackendError: No headless OpenGL or no MP4 encoder (the message says what to
             install).
     """
-    from interrobot.render import render_first_trials
-    from interrobot.robots import load_robot
 
     logs, _ = _first_trial_logs(store, groups, experiment, target, star, list(experiment.inits))
     if len(logs) < 2:

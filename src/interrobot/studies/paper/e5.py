@@ -6,9 +6,11 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.claims import claim
-from interrobot.experiments.groups import find_group, trials_per_seed
-from interrobot.experiments.registry import EXPERIMENTS, Experiment
+from interrobot.analysis.claims import claim
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
+from interrobot.analysis.figures import latent_sweep_figure, latent_sweep_rows
+from interrobot.analysis.groups import find_group, fmt_trials, trials_per_seed
+from interrobot.storage import write_csv
 
 
 def claims(groups, exp: Experiment) -> list[dict]:
@@ -40,9 +42,6 @@ def claims(groups, exp: Experiment) -> list[dict]:
 
 def report(ctx, exp: Experiment):
     """The sweep's table (CSV and Markdown) and figure."""
-    from interrobot.experiments.figures import latent_sweep_figure, latent_sweep_rows
-    from interrobot.experiments.groups import fmt_trials
-    from interrobot.storage import write_csv
 
     rows = latent_sweep_rows(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_latent_dim.csv"), rows)

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from interrobot.experiments.metrics import convergence_threshold, trials_to_converge
-from interrobot.experiments.runs import PAPER_LEARNER
+from interrobot.analysis.metrics import convergence_threshold, trials_to_converge
+from interrobot.engine.spec import BASELINE, PAPER_LEARNER
 
 Groups = dict[tuple, "Group"]
 
@@ -62,7 +62,6 @@ def scratch_group(
     groups: Groups, target: str, star: str, planar: bool, learner: str | None = None
 ) -> Group:
     """The scratch cell of (target, star) of ``learner`` (None: as :func:`find_group`)."""
-    from interrobot.experiments.runs import BASELINE
 
     g = find_group(groups, target, star, BASELINE, planar, learner=learner)
     if g is None:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from interrobot.experiments.claims import claim, fmt_pct, helps, saving_per_seed
-from interrobot.experiments.registry import EXPERIMENTS, Experiment
+from interrobot.analysis.claims import claim, fmt_pct, helps, saving_per_seed
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
 
 
 def claims(groups, exp: Experiment) -> list[dict]:

@@ -10,10 +10,10 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.claims import claim
-from interrobot.experiments.groups import find_group
-from interrobot.experiments.inits import INITS
-from interrobot.experiments.metrics import (
+from interrobot.analysis.claims import claim
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
+from interrobot.analysis.groups import find_group
+from interrobot.analysis.metrics import (
     REPORTED_LEVELS,
     excess_error_saving,
     level_grid,
@@ -21,7 +21,14 @@ from interrobot.experiments.metrics import (
     time_to_accuracy_ratio,
     training_time_saving,
 )
-from interrobot.experiments.registry import EXPERIMENTS, Experiment
+from interrobot.analysis.tables import cell
+from interrobot.diagnostics import heldout_group_nmse
+from interrobot.engine.inits import INITS
+from interrobot.exceptions import InvalidParameterError
+from interrobot.learning import BABBLE_LINES
+from interrobot.plotting import plot_time_to_accuracy
+from interrobot.storage import write_csv
+from interrobot.transfer import MAPS
 
 #: The issue's goal: time ratio, excess-error and robust-time savings, trial-30 tolerance.
 GOAL = {"ratio": 0.5, "excess": 0.5, "robust": 0.5, "final": 1.05}
@@ -29,7 +36,6 @@ GOAL = {"ratio": 0.5, "excess": 0.5, "robust": 0.5, "final": 1.05}
 
 def _cells(groups, exp: Experiment, target: str, init: str):
     """(the init's cells, scratch cells) over the experiment's stars, or None."""
-    from interrobot.experiments.tables import cell
 
     cells = [cell(groups, exp, target, s, init) for s in exp.stars]
     scratch = [find_group(groups, target, s, "scratch", exp.planar) for s in exp.stars]
@@ -136,7 +142,6 @@ def table(groups, exp: Experiment) -> tuple[list[dict], list[str]]:
 
 def figures(groups, exp: Experiment, out: str) -> list[str]:
     """Time to accuracy per target and star: one curve per initialisation, spread over seeds."""
-    from interrobot.plotting import plot_time_to_accuracy
 
     paths = []
     for target in dict.fromkeys(t for _, t in exp.pairs):
@@ -168,9 +173,6 @@ def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
     (q, q̇, q̈, τ; mean over the seeds of the grid), fitted on the babbling lines its
     initialisations use (all, or the first k of each star), and how many receptive fields the
     learner ends with after each initialisation against scratch (trial 30, mean over outputs)."""
-    from interrobot.diagnostics import heldout_group_nmse
-    from interrobot.experiments.store import BABBLE_LINES
-    from interrobot.transfer import MAPS
 
     settings = [INITS.get(i).settings() for i in exp.inits if INITS.get(i).needs_source]
     maps = sorted({(t.map, t.babble_lines or BABBLE_LINES) for t in settings})
@@ -209,7 +211,6 @@ def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
 
 
 def report(ctx, exp: Experiment):
-    from interrobot.storage import write_csv
 
     rows, md = table(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_methods.csv"), rows)
@@ -287,7 +288,6 @@ def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: 
     the analysis: ``selection``, how the settings were chosen), run by name only.
     Diagnostic initialisations (ablations, oracles) are refused unless ``diagnostics``: they are
     never candidates for a method."""
-    from interrobot.exceptions import InvalidParameterError
 
     bad = [m for m in methods if INITS.get(m).diagnostic]
     if bad and not diagnostics:

@@ -13,7 +13,7 @@ frozen from then on, and an *online* learner that learns from the target's own s
   rules there). A learner without ``return_conf`` counts as confidence 1.
 
 The wrapper follows the learner protocol of ``interrobot.learning`` (``partial_fit``, ``predict``,
-``predict_one``, ``update_one``, ``fit``) and pickles (``experiments.runs.save_learner`` pickles
+``predict_one``, ``update_one``, ``fit``) and pickles (``learners.save_learner`` pickles
 it: it has no ``save``).
 """
 
@@ -25,13 +25,8 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 
 from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.learning import is_fitted as _is_fitted
 from interrobot.validation import StrOptions, validate_params
-
-
-def _is_fitted(learner) -> bool:
-    from interrobot.learning import _is_fitted as fitted
-
-    return fitted(learner)
 
 
 def _one(learner, x: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 The grid runs in two stages: first the shared pieces (every robot's babbling for every seed and
 every scratch run, which transfer runs draw their source experience from), then the rest. Each
-task reads and writes the :class:`~interrobot.experiments.runs.Store` on disk, so a finished run
+task reads and writes the :class:`~interrobot.engine.runs.Store` on disk, so a finished run
 is never redone and a cluster needs the store folder on a shared filesystem. Every run is
 deterministic given its spec and runs single-threaded, so the results are identical, bit for bit,
 whichever executor and however many workers.
@@ -15,8 +15,7 @@ import warnings
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from interrobot.exceptions import InterrobotError
-from interrobot.experiments.inits import (
+from interrobot.engine.inits import (
     INITS,
     SOURCE_BABBLING,
     SOURCE_SCRATCH,
@@ -24,7 +23,7 @@ from interrobot.experiments.inits import (
     source_scratch_of,
     sources_of,
 )
-from interrobot.experiments.interrupts import (
+from interrobot.engine.interrupts import (
     TERMINATE_WAIT,
     DaskAddress,
     parse_dask_address,
@@ -33,8 +32,13 @@ from interrobot.experiments.interrupts import (
     terminate_processes,
     worker_init,
 )
-from interrobot.experiments.runs import BASELINE, RunSpec, run
-from interrobot.experiments.store import Store
+from interrobot.engine.runs import run
+from interrobot.engine.spec import BASELINE, RunSpec
+from interrobot.engine.store import CorruptStoreWarning, Store
+from interrobot.exceptions import InterrobotError, VelocityLimitWarning
+from interrobot.registry import import_plugins, plugin_modules
+from interrobot.robots import get_spec
+from interrobot.robots.card import install_cards, is_card
 
 __all__ = ["DaskAddress", "parse_dask_address", "run_grid", "stages"]
 
@@ -44,22 +48,21 @@ Task = tuple[str, tuple]
 def _grid_warnings() -> tuple[type[Warning], ...]:
     """interrobot's own warnings, which the grid issues once each, however many of its tasks
     raise them (a fast trajectory warns in every run that tracks it)."""
-    from interrobot.exceptions import VelocityLimitWarning
-    from interrobot.experiments.store import CorruptStoreWarning
 
     return (VelocityLimitWarning, CorruptStoreWarning)
 
 
-def _execute(root: str, task: Task, cards: tuple = ()) -> list[tuple]:
+def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> list[tuple]:
     """Run one task in a worker (module level, so it pickles); ``cards`` are the specs of the
-    robot cards the grid uses, shipped by content (a Dask worker need not see the files).
+    robot cards the grid uses, shipped by content (a Dask worker need not see the files), and
+    ``plugins`` the modules that registered the grid's entries (the studies), imported here.
     Returns interrobot's warnings the task raised, as (category, message, filename, lineno), for
     the parent to issue once each (:class:`_WarnOnce`); any other warning is re-issued here."""
     from threadpoolctl import threadpool_limits
 
-    from interrobot.robots.card import install_cards
 
     install_cards(cards)
+    import_plugins(plugins)
     kind, args = task
     ours = _grid_warnings()
     with warnings.catch_warnings(record=True) as caught:
@@ -161,8 +164,6 @@ def run_grid(
 
 def _cards(specs: list[RunSpec]) -> tuple:
     """The specs of every robot card in the grid (each carries its MJCF and files by content)."""
-    from interrobot.robots import get_spec
-    from interrobot.robots.card import is_card
 
     refs = dict.fromkeys(r for s in specs for r in (s.target, s.source) if is_card(r))
     return tuple(get_spec(r) for r in refs)
@@ -192,7 +193,8 @@ def _tick(bar, task: Task) -> None:
 
 def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
     """Tasks on local spawned processes; SIGINT/SIGTERM or an error end them all within
-    seconds (see :mod:`interrobot.experiments.interrupts`)."""
+    seconds (see :mod:`interrobot.engine.interrupts`)."""
+    plugins = plugin_modules()
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no forked MuJoCo or numba state
@@ -205,7 +207,7 @@ def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
             initargs=(os.getpid(),),
         )
         try:
-            futures = {pool.submit(_execute, root, t, cards): t for t in tasks}
+            futures = {pool.submit(_execute, root, t, cards, plugins): t for t in tasks}
             for fut in as_completed(futures):
                 messages = fut.result()  # re-raise a worker's error here
                 if show is not None:
@@ -229,6 +231,7 @@ def _run_dask(root, tasks, address, bar, cards=(), show=None) -> None:
     """Tasks on a Dask cluster (``address`` as :func:`parse_dask_address` reads it). SIGINT or
     SIGTERM cancel every future; a local cluster's workers are ended (they also exit when this
     process dies), a remote cluster's workers finish only the task they are running."""
+    plugins = plugin_modules()
     where = parse_dask_address(address)
     try:
         from distributed import Client, LocalCluster
@@ -261,7 +264,9 @@ def _run_dask(root, tasks, address, bar, cards=(), show=None) -> None:
                         f"{DASK_CONNECT_TIMEOUT:g} s ({type(exc).__name__})"
                     ) from None
             shipped = client.scatter(cards, broadcast=True) if cards else ()
-            futures = [client.submit(_execute, root, t, shipped, pure=False) for t in tasks]
+            futures = [
+                client.submit(_execute, root, t, shipped, plugins, pure=False) for t in tasks
+            ]
             index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
             for fut in dask_completed(futures):
                 messages = fut.result()

@@ -12,29 +12,24 @@ never used (``docs/reliability.md``).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
 import re
 import time
 import warnings
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from interrobot.control import TrialLog
+from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.exceptions import CorruptFileError, StaleRunError
-from interrobot.learning import BabblingData, babble, babbling_lines
+from interrobot.learners import LEARNERS, declared_settings, make_learner
+from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot, robot_key
-from interrobot.scenarios import star_key, star_spec
-from interrobot.storage import load_npz_checked, read_record, save_npz_atomic
-
-if TYPE_CHECKING:
-    from interrobot.experiments.runs import RunSpec
-
-#: Babbling lines per star (0.6 s each): 2 × 12 × 0.6 s = 14.4 s, 1440 samples per robot.
-BABBLE_LINES = 12
-LINE_TIME = 0.6
+from interrobot.scenarios import star_key, star_spec, star_trajectory
+from interrobot.storage import json_text, load_npz_checked, read_record, save_npz_atomic
 
 
 class CorruptStoreWarning(UserWarning):
@@ -156,7 +151,7 @@ class Store:
             _check_record(rec, spec, path)
             _check_learner_settings(rec, spec, path)
             TrialLog.load(self.first_log_path(spec))
-            if spec.init == "scratch":
+            if spec.init == BASELINE:
                 self._load_experience(spec)
         except FileNotFoundError as exc:
             self._corrupt(
@@ -181,8 +176,6 @@ class Store:
         """Where ``learn`` and ``transfer`` keep the run's trained learner (``learners/KEY.EXT``,
         the extension of the learner's file name): keyed by the run, so it always belongs to
         the record of that key."""
-        from interrobot.learners import LEARNERS
-
         ext = os.path.splitext(LEARNERS.get(spec.learner).file_name)[1]
         return self.path("learners", spec.key + ext)
 
@@ -193,12 +186,13 @@ class Store:
         save_npz_atomic(self.experience_path(spec), X=X, tau=tau)
 
     def experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
-        """All samples of a finished scratch run (the source's shareable experience); the run is
-        done first if it is not in the store."""
-        from interrobot.experiments.runs import run
-
+        """All samples of a finished scratch run (the source's shareable experience);
+        :func:`interrobot.engine.runs.run` does a run's scratch prerequisites first."""
         if not self.has(spec):
-            run(self, spec)
+            raise CorruptFileError(
+                f"run {spec.key!r} is not finished in {self.root!r}: its experience is needed "
+                "first (interrobot.engine.runs.run does it)"
+            )
         return self._load_experience(spec)
 
     def _load_experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -236,8 +230,6 @@ class Store:
 
 def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
     """The record belongs to ``spec`` and has one row per trial of it, with numbers."""
-    from interrobot.experiments.runs import RunSpec
-
     try:
         same = RunSpec(**rec["spec"]).key == spec.key  # the key names what the run computes
     except Exception:
@@ -261,16 +253,15 @@ def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
     (or variant), not its defaults: a run made before a default changed would otherwise be
     reused as if it were the new one. A setting the record does not name was added since; it
     matches if this version leaves it at its default (which keeps the earlier behaviour).
-    Records older than the ``learner`` entry are not checked."""
-    from interrobot.experiments.runs import expected_learner_params
-
+    Settings derived from the task (input scales) are a function of the key's robot and star and
+    are not compared. Records older than the ``learner`` entry are not checked."""
     learner = rec.get("learner")
     stored = learner.get("params") if isinstance(learner, dict) else None
     if stored is None:
         return
-    expected, defaults = expected_learner_params(spec)
+    expected, defaults, skip = expected_learner_params(spec)
     stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
-    names = sorted(set(stored) | set(expected))
+    names = sorted((set(stored) | set(expected)) - set(skip))
     changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
     if changed:
         what = ", ".join(
@@ -281,6 +272,29 @@ def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
             "defaults differ, so it is not reused: write to a new --out folder, or name the old "
             "settings as a learner variant (NAME:param=value,...) to reuse the run"
         )
+
+
+def expected_learner_params(spec: RunSpec) -> tuple[dict, dict, tuple[str, ...]]:
+    """What a stored run's ``learner.params`` must equal to be reused: the settings this version
+    gives the key's learner, its class's defaults (a setting added after a run was made is at
+    its default there) and the task-derived settings not compared. From the learner's declared
+    settings (no robot or trajectory built); a learner that declares none is built."""
+    declared = declared_settings(spec.target, spec.learner)
+    if declared is not None:
+        params, skip = declared
+        defaults = LEARNERS.get(spec.learner).estimator().get_params()
+        return json.loads(json_text(params)), json.loads(json_text(defaults)), skip
+    params, defaults = json.loads(_built_learner_params(spec.target, spec.star, spec.planar,
+                                                        spec.learner))  # fmt: skip
+    return params, defaults, ()
+
+
+@functools.lru_cache(maxsize=256)
+def _built_learner_params(target: str, star: str, planar: bool, learner: str) -> str:
+    robot = load_robot(target)
+    traj = star_trajectory(robot, target, star_key(target, star, planar))
+    model = make_learner(target, traj, learner)
+    return json_text([model.get_params(), type(model)().get_params()])
 
 
 def _same(a, b) -> bool:

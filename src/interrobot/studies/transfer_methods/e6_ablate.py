@@ -15,10 +15,12 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.claims import claim
-from interrobot.experiments.groups import fmt_pm
-from interrobot.experiments.registry import Experiment
-from interrobot.experiments.suite import e6
+from interrobot.analysis.claims import claim
+from interrobot.analysis.experiment import Experiment
+from interrobot.analysis.groups import fmt_pm
+from interrobot.analysis.tables import cell, label
+from interrobot.storage import write_csv
+from interrobot.studies.transfer_methods import e6
 
 NAME = "E6-ablate"
 ABLATIONS = ("transfer-pa-last5", "ablate-true-torques", "ablate-derived-velocities")
@@ -31,7 +33,6 @@ TOLERANCE = e6.GOAL["final"]
 def trial_table(groups, exp: Experiment) -> tuple[list[dict], list[str]]:
     """Per target, star and init: trial 1, trial 30 and the sum of the trial errors [mm], mean
     ± s.d. over seeds, and how far the part an ablation replaced was from its replacement."""
-    from interrobot.experiments.tables import cell, label
 
     md = [
         "| target | star | init | trial 1 [mm] | trial 30 [mm] | sum of the trials [mm] | "
@@ -66,7 +67,6 @@ def trial_table(groups, exp: Experiment) -> tuple[list[dict], list[str]]:
 
 
 def report(ctx, exp: Experiment):
-    from interrobot.storage import write_csv
 
     rows, md = trial_table(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_trials.csv"), rows)

@@ -1,8 +1,9 @@
 """Named experiments: each declares its grid, its claims and its report sections.
 
-An experiment is one :class:`Experiment` registered in :data:`EXPERIMENTS` beside its analysis
-(the paper's are in :mod:`interrobot.experiments.suite`); the runner and the report loop over
-what it declares and never branch on its name.
+An experiment is one :class:`Experiment` registered in :data:`EXPERIMENTS` beside its analysis,
+in its study (:mod:`interrobot.studies`: the paper's are in ``studies/paper``); the runner and
+the report loop over what it declares and never branch on its name. This registry imports no
+study: :func:`interrobot.studies.load` registers them.
 """
 
 from __future__ import annotations
@@ -11,26 +12,20 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from interrobot.engine.inits import INITS
+from interrobot.engine.spec import BASELINE, PAPER_LEARNER, RunSpec
 from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.inits import INITS
-from interrobot.experiments.runs import BASELINE, PAPER_LEARNER, RunSpec
 from interrobot.registry import Registry
 
 #: ``claims(groups, experiment) -> list of {"claim", "paper", "measured", "verdict"}``.
 ClaimsFn = Callable[[dict, "Experiment"], list[dict]]
 #: ``report(context, experiment) -> (Markdown lines, summary value)``; see
-#: :class:`interrobot.experiments.report.ReportContext`.
+#: :class:`interrobot.analysis.report.ReportContext`.
 ReportFn = Callable[[Any, "Experiment"], tuple[list[str], Any]]
 
 
 def _no_claims(groups: dict, experiment: Experiment) -> list[dict]:
     return []
-
-
-def _standard_report(ctx, experiment: Experiment) -> tuple[list[str], Any]:
-    from interrobot.experiments.report import standard_sections
-
-    return standard_sections(ctx, experiment)
 
 
 @dataclass(frozen=True)
@@ -49,7 +44,8 @@ class Experiment:
     paper_table: The paper's Table II cells by target and init kind ("scratch", "random",
         "transfer"): ((trials Star 1, trials Star 2), time [s], saving [%] or None).
     claims: Judges the experiment's claims on the grouped records.
-    report: Writes its tables and figures and returns its report section.
+    report: Writes its tables and figures and returns its report section; None: the standard
+        sections (:func:`interrobot.analysis.report.standard_sections`).
     in_sensitivity: Its cells take part in the threshold-sensitivity table (a sweep does not).
     options: Settings its analysis reads (which target and star Fig. 6 shows, ...).
     in_default: Run by ``reproduce`` without names (the paper's experiments); others by name.
@@ -69,7 +65,7 @@ class Experiment:
     quick_pairs: tuple[tuple[str, str], ...] = ()
     paper_table: dict = field(default_factory=dict)
     claims: ClaimsFn = _no_claims
-    report: ReportFn = _standard_report
+    report: ReportFn | None = None
     in_sensitivity: bool = True
     options: dict = field(default_factory=dict)
     in_default: bool = True
@@ -133,7 +129,6 @@ FIGURE_ONLY: dict[str, str] = {}
 def get_experiments(names: list[str] | None) -> list[Experiment]:
     """Experiments by name (a figure-only name brings in the experiment whose runs it draws);
     the default ones (the paper's) when names is empty."""
-    _load_suite()
     valid = sorted([*EXPERIMENTS.names(), *FIGURE_ONLY])
     by_upper = {n.upper(): n for n in valid}  # names are case-insensitive
     out: list[Experiment] = []
@@ -152,14 +147,4 @@ def get_experiments(names: list[str] | None) -> list[Experiment]:
 
 def experiment_names() -> list[str]:
     """Every name ``reproduce`` accepts."""
-    _load_suite()
     return sorted([*EXPERIMENTS.names(), *FIGURE_ONLY])
-
-
-def _load_suite() -> None:
-    import interrobot.experiments.suite  # noqa: F401
-
-
-# The paper's experiments register themselves beside their analysis; importing the registry
-# makes them available (they import the names defined above).
-_load_suite()

@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from interrobot.experiments.claims import claim, fmt_pct, helps, record_values, saving_per_seed
-from interrobot.experiments.groups import find_group, trials_per_seed
-from interrobot.experiments.registry import EXPERIMENTS, FIGURE_ONLY, Experiment
+from interrobot.analysis.claims import claim, fmt_pct, helps, record_values, saving_per_seed
+from interrobot.analysis.experiment import EXPERIMENTS, FIGURE_ONLY, Experiment
+from interrobot.analysis.figures import first_trial_figures, first_trial_video
+from interrobot.analysis.groups import find_group, trials_per_seed
+from interrobot.analysis.report import standard_sections
+from interrobot.exceptions import RenderBackendError
 
 #: The paper's Table II: trials to converge (Star 1, Star 2), total time [s], saving [%].
 PAPER_TABLE_II = {
@@ -206,8 +209,6 @@ def _first_trial_safer(groups, exp):
 
 def report(ctx, exp: Experiment):
     """Table II, the per-star table and learning curves, then Fig. 6 (E4)."""
-    from interrobot.experiments.figures import first_trial_figures
-    from interrobot.experiments.report import standard_sections
 
     lines, summary = standard_sections(ctx, exp)
     target, star = exp.options["figure6"]
@@ -223,8 +224,6 @@ def report(ctx, exp: Experiment):
 def _first_trial_video(ctx, exp: Experiment, target: str, star: str) -> list[str]:
     """Fig. 6a as a video beside its PNG, linked from one frame; where nothing renders (no
     headless OpenGL or MP4 encoder) the report says so instead."""
-    from interrobot.exceptions import RenderBackendError
-    from interrobot.experiments.figures import first_trial_video
 
     try:
         made = first_trial_video(ctx.store, ctx.groups, exp, target, star, ctx.out)

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from interrobot.experiments.groups import (
+from interrobot.analysis.experiment import Experiment
+from interrobot.analysis.groups import (
     Group,
     Groups,
     convergence,
@@ -16,14 +17,13 @@ from interrobot.experiments.groups import (
     scratch_group,
     trials_per_seed,
 )
-from interrobot.experiments.inits import INITS
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     THRESHOLD_FACTORS,
     convergence_threshold,
     saving,
     training_time,
 )
-from interrobot.experiments.registry import Experiment
+from interrobot.engine.inits import INITS
 
 
 def label(init: str) -> str:

@@ -1,38 +1,31 @@
-"""One learning run of the paper's protocol: a :class:`RunSpec` and :func:`run`.
+"""What one learning run does: a :class:`RunSpec` (its key names every file of the run).
 
 A run learns a target robot's star over trials from one registered initialisation
-(:mod:`interrobot.experiments.inits`) with one registered learner (:mod:`interrobot.learners`).
-Runs share pieces through the :class:`~interrobot.experiments.store.Store`: a robot's babbling
+(:mod:`interrobot.engine.inits`) with one registered learner (:mod:`interrobot.learners`).
+Runs share pieces through the :class:`~interrobot.engine.store.Store`: a robot's babbling
 for a seed, a robot's scratch run of a star (deterministic: it needs no seed).
 """
 
 from __future__ import annotations
 
-import functools
-import json
 import os
 import re
-import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
+from interrobot.engine.inits import INITS
 from interrobot.exceptions import InvalidParameterError
-from interrobot.experiments.inits import INITS
-from interrobot.experiments.store import Store
-from interrobot.learners import LEARNERS, make_learner, save_learner
-from interrobot.learners.base import canonical_learner, n_receptive_fields
-from interrobot.learning import LearningResult, learn_online
-from interrobot.robots import get_spec, load_robot, robot_key
+from interrobot.learners import LEARNERS
+from interrobot.learners.base import canonical_learner
+from interrobot.robots import get_spec, robot_key
 from interrobot.robots.card import is_card
-from interrobot.scenarios import star_key, star_trajectory
-from interrobot.storage import json_text, write_record
 
 #: The initialisation every other is compared with: its runs set the convergence threshold.
 BASELINE = "scratch"
 #: The paper's learner: the report's cells default to it where a grid holds several learners.
 PAPER_LEARNER = "lwpr"
 
-__all__ = ["BASELINE", "PAPER_LEARNER", "RunSpec", "Store", "run", "scratch_spec"]
+__all__ = ["BASELINE", "PAPER_LEARNER", "RunSpec", "scratch_spec"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +35,7 @@ class RunSpec:
     target: Robot that learns: a registry name or a robot card's path (made absolute; its name
         and content hash go into the key).
     star: Star number, "1" or "2".
-    init: A registered initialisation (``interrobot.experiments.inits.INITS``).
+    init: A registered initialisation (``interrobot.engine.inits.INITS``).
     seed: Seed of everything random in the run (babbling lines, LPA's mixture).
     source: Source robot (initialisations that transfer).
     latent_dim: Latent dimension d of the transfer map (initialisations that transfer).
@@ -117,6 +110,10 @@ class RunSpec:
         """The scratch run of the same target and star (the convergence baseline)."""
         return scratch_spec(self.target, self)
 
+    def scratch_of(self, robot: str, n_trials: int | None = None) -> RunSpec:
+        """The scratch run of ``robot`` on this run's star (``n_trials``: default this run's)."""
+        return scratch_spec(robot, self, n_trials)
+
     def source_scratch(self) -> RunSpec:
         """The source's scratch run whose experience a transfer run maps (enough trials)."""
         return scratch_spec(self.source, self, max(self.n_trials, self.n_source_trials))
@@ -135,64 +132,3 @@ def scratch_spec(robot: str, like: RunSpec, n_trials: int | None = None) -> RunS
     )
 
 
-@functools.lru_cache(maxsize=256)
-def _learner_params_json(target: str, star: str, planar: bool, learner: str) -> str:
-    robot = load_robot(target)
-    traj = star_trajectory(robot, target, star_key(target, star, planar))
-    model = make_learner(target, traj, learner)
-    return json_text([model.get_params(), type(model)().get_params()])
-
-
-def expected_learner_params(spec: RunSpec) -> tuple[dict, dict]:
-    """The settings (``get_params()``, as a record stores them) of the learner this version
-    builds for the run — what a stored run's ``learner.params`` must equal to be reused — and
-    its class's defaults (a setting added after a run was made is at its default there)."""
-    params, defaults = json.loads(
-        _learner_params_json(spec.target, spec.star, spec.planar, spec.learner)
-    )
-    return params, defaults
-
-
-def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:
-    """Do one run (or load it if it is finished) and return its result record.
-
-    Args:
-        store: Where shared pieces and the finished run live.
-        spec: The run.
-        progress: Called as ``progress(trial, metrics)`` after each trial.
-        learner_path: Also save the trained learner there (its own format, else a pickle),
-            before the record; a finished run is redone if that file is missing. ``learn`` and
-            ``transfer`` pass ``store.learner_path(spec)``, so the file belongs to the run.
-    """
-    if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
-        return store.load(spec)
-    robot = load_robot(spec.target)
-    traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
-    configured = make_learner(spec.target, traj, spec.learner)
-    start = time.perf_counter()
-    prepared = INITS.get(spec.init).prepare(store, spec, configured)
-    init_time = time.perf_counter() - start
-    learner = prepared.learner  # the configured one, or a wrapper around it
-    result: LearningResult = learn_online(
-        robot, traj, learner, spec.n_trials, progress=progress, keep_experience=True
-    )
-    record = {
-        "spec": asdict(spec),
-        "key": spec.key,
-        "trial_length": traj.duration,
-        "babbling_time": prepared.babbling_time,
-        "init_wall_time": init_time,
-        "trials": result.rows(),
-        "n_receptive_fields": n_receptive_fields(learner),
-        # The key's learner and its settings (a wrapper's prior and online part share them).
-        "learner": {"class": type(configured).__name__, "params": configured.get_params()},
-        **prepared.stats,
-    }
-    result.first_log.save(store.first_log_path(spec))
-    result.last_log.save(store.last_log_path(spec))
-    if spec.init == BASELINE:
-        store.save_experience(spec, result.experience_X, result.experience_y)
-    if learner_path is not None:
-        save_learner(learner, learner_path)
-    write_record(store.result_path(spec), record)  # last: its presence means "finished"
-    return record

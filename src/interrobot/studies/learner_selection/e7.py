@@ -15,8 +15,9 @@ import os
 
 import numpy as np
 
-from interrobot.experiments.claims import claim, fmt_pct
-from interrobot.experiments.groups import (
+from interrobot.analysis.claims import claim, fmt_pct
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
+from interrobot.analysis.groups import (
     Group,
     convergence,
     find_group,
@@ -26,17 +27,18 @@ from interrobot.experiments.groups import (
     scratch_group,
     trials_per_seed,
 )
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     convergence_threshold,
     saving,
     training_time,
     trials_to_converge,
 )
-from interrobot.experiments.registry import EXPERIMENTS, Experiment
-from interrobot.experiments.runs import PAPER_LEARNER
-from interrobot.experiments.suite.e6 import CHOSEN as TRANSFER_CHOSEN
+from interrobot.engine.inits import INITS
+from interrobot.engine.spec import PAPER_LEARNER
 from interrobot.learners import LEARNERS
+from interrobot.plotting import save_figure
 from interrobot.storage import write_csv
+from interrobot.studies.transfer_methods.e6 import CHOSEN as TRANSFER_CHOSEN
 
 
 def _targets(exp: Experiment) -> list[str]:
@@ -48,7 +50,6 @@ def _source(exp: Experiment, target: str) -> str:
 
 
 def _cell(groups, exp: Experiment, learner: str, target: str, star: str, init: str):
-    from interrobot.experiments.inits import INITS
 
     if INITS.get(init).needs_source:
         return find_group(groups, target, star, init, exp.planar, _source(exp, target),
@@ -120,7 +121,6 @@ def _row(groups, exp: Experiment, learner, target, star, init, g: Group) -> dict
 
 
 def _label(init: str) -> str:
-    from interrobot.experiments.inits import INITS
 
     return INITS.get(init).label
 
@@ -157,7 +157,6 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
     (target, star) the grid ran (mean over seeds)."""
     import matplotlib.pyplot as plt
 
-    from interrobot.plotting import save_figure
 
     panels = [
         (t, s)

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from interrobot.experiments.groups import Groups, find_group, trials_per_seed
-from interrobot.experiments.metrics import saving, training_time
+from interrobot.analysis.groups import Groups, find_group, trials_per_seed
+from interrobot.analysis.metrics import saving, training_time
 
 
 def claim(text: str, paper: str, measured: str, verdict: str) -> dict:

@@ -1,6 +1,6 @@
 """The report of a grid: each experiment's sections and claims, the threshold sensitivity, a
 summary and ``report.md``. Every experiment writes its own sections
-(:attr:`~interrobot.experiments.registry.Experiment.report`); this module only assembles them."""
+(:attr:`~interrobot.analysis.experiment.Experiment.report`); this module only assembles them."""
 
 from __future__ import annotations
 
@@ -10,9 +10,11 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 
-from interrobot.experiments.groups import Groups, group_records
-from interrobot.experiments.registry import Experiment
-from interrobot.experiments.store import Store, pid_alive
+from interrobot.analysis.experiment import Experiment
+from interrobot.analysis.figures import learning_curve_figures
+from interrobot.analysis.groups import Groups, group_records
+from interrobot.analysis.tables import detail_table, sensitivity_table, table_ii
+from interrobot.engine.store import Store, pid_alive
 from interrobot.storage import write_csv, write_json
 
 
@@ -32,8 +34,6 @@ class ReportContext:
 
 def standard_sections(ctx: ReportContext, exp: Experiment) -> tuple[list[str], list[dict]]:
     """Table II (CSV and Markdown), the per-star table and the learning curves of ``exp``."""
-    from interrobot.experiments.figures import learning_curve_figures
-    from interrobot.experiments.tables import detail_table, table_ii
 
     rows, md = table_ii(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_table.csv"), rows)
@@ -114,7 +114,6 @@ def _write_report(
     store, experiments, records, out, command, wall_time, seeds, n_computed, learner
 ):
     """Every file of the report into ``out`` (a fresh folder)."""
-    from interrobot.experiments.tables import sensitivity_table
 
     ctx = ReportContext(store, group_records(records), out)
     summary: dict = {
@@ -128,7 +127,7 @@ def _write_report(
     sections = []
     for exp in experiments:
         own = ReportContext(store, exp.own_groups(ctx.groups, learner), out)
-        lines, summary[exp.name] = exp.report(own, exp)
+        lines, summary[exp.name] = (exp.report or standard_sections)(own, exp)
         sections.append(
             "\n".join([f"## {exp.name}: {exp.title}", "", f"Paper: {exp.claim}.", "", *lines])
         )

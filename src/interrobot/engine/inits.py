@@ -9,11 +9,10 @@ spent for it (counted in training time) and statistics for the run record.
 - ``transfer-<map>`` for every registered map (:data:`interrobot.transfer.MAPS`): trained on a
   source robot's scratch experience of the same star, mapped into the target's domain by the map
   fitted on correspondences.
-- ``ablate-*``: diagnostics, not methods (issue 15): the paper's PA transfer with one part of
-  the transferred samples replaced, to tell which part limits it (``diagnostic=True``: never a
-  selection candidate, not offered by ``transfer --method``).
 
-A new initialisation is a ``prepare`` function plus one ``INITS.add`` line.
+Studies register more (:mod:`interrobot.studies.transfer_methods.inits`: presets of
+:class:`TransferSettings`, ablations flagged ``diagnostic=True``). A new initialisation is a
+``prepare`` function plus one ``INITS.add`` line.
 """
 
 from __future__ import annotations
@@ -24,12 +23,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from interrobot.learning import pretrain
+from interrobot.diagnostics import heldout_mask
+from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.learning import BABBLE_LINES, pretrain
 from interrobot.registry import Registry
+from interrobot.robots import load_robot
+from interrobot.transfer import MAPS, normalised_mse
+from interrobot.transfer.base import resolve_latent_dim
+from interrobot.transfer.methods import combine_sources, pretrain_with_strength
 
-if TYPE_CHECKING:
-    from interrobot.experiments.runs import RunSpec
-    from interrobot.experiments.store import Store
+if TYPE_CHECKING:  # annotations only: the spec and the store import this module
+    from interrobot.engine.spec import RunSpec
+    from interrobot.engine.store import Store
 
 #: Shared pieces an initialisation may need before its runs (the runner makes them first).
 TARGET_BABBLING = "target-babbling"
@@ -69,8 +74,8 @@ class TransferSettings:
         (multi-source transfer; a source equal to the target is skipped).
     combine: None: the learner itself is pre-trained (the paper's way). ``"residual"`` or
         ``"confidence"``: the pre-trained learner becomes a frozen prior and a fresh copy learns
-        online, its residual or blended by confidence (:class:`~interrobot.learners.residual.
-        ResidualLearner`; issue 15's method (c)).
+        online, its residual or blended by confidence (the transfer-methods study's
+        ``ResidualLearner``; issue 15's method (c)).
     babble_lines: Fit the map on the correspondences of only the first ``babble_lines`` of the
         babbling lines of each star (both robots' samples of those lines) and count only the
         target's babbling time of those lines; None: all of them (the paper's).
@@ -84,9 +89,6 @@ class TransferSettings:
     combine: str | None = None
 
     def __post_init__(self) -> None:
-        from interrobot.exceptions import InvalidParameterError
-        from interrobot.experiments.store import BABBLE_LINES
-
         if self.combine not in (None, "residual", "confidence"):
             raise InvalidParameterError(
                 f"combine must be None, 'residual' or 'confidence', got {self.combine!r}"
@@ -148,9 +150,9 @@ def _random(store: Store, spec: RunSpec, learner) -> Prepared:
     return Prepared(learner, data.duration)
 
 
-def _transfer(store: Store, spec: RunSpec, learner) -> Prepared:
-    from interrobot.transfer.methods import pretrain_with_strength
-
+def transfer_prepare(store: Store, spec: RunSpec, learner) -> Prepared:
+    """The paper's transfer (with the run's :class:`TransferSettings`): the learner pre-trained
+    on the sources' mapped experience."""
     X, tau, stats = transferred_samples(store, spec)
     strength = INITS.get(spec.init).settings().strength
     if strength == 1.0:
@@ -160,31 +162,15 @@ def _transfer(store: Store, spec: RunSpec, learner) -> Prepared:
     return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
-def _transfer_apart(store: Store, spec: RunSpec, learner) -> Prepared:
-    """Issue 15's method (c): the learner pre-trained as :func:`_transfer` does becomes a frozen
-    prior; a fresh copy of it (same settings) learns online (``TransferSettings.combine``)."""
-    from sklearn.base import clone
-
-    from interrobot.learners.residual import residual_on
-
-    fresh = clone(learner)
-    prepared = _transfer(store, spec, learner)
-    combine = INITS.get(spec.init).settings().combine
-    return Prepared(residual_on(prepared.learner, fresh, combine), prepared.babbling_time,
-                    prepared.stats)  # fmt: skip
-
-
 def _transfer_init(name: str) -> Initialisation | None:
     """``transfer-<map>`` for every registered map."""
-    from interrobot.transfer import MAPS
-
     prefix = "transfer-"
     if not name.startswith(prefix) or name[len(prefix) :] not in MAPS.names():
         return None
     map_name = name[len(prefix) :]
     entry = MAPS.get(map_name)
     return Initialisation(
-        _transfer,
+        transfer_prepare,
         f"transfer-{entry.label}",
         needs_source=True,
         needs=TRANSFER_NEEDS,
@@ -194,8 +180,6 @@ def _transfer_init(name: str) -> Initialisation | None:
 
 
 def _transfer_names() -> list[str]:
-    from interrobot.transfer import MAPS
-
     return [f"transfer-{m}" for m in MAPS.names()]
 
 
@@ -213,8 +197,6 @@ INITS.add(
 
 def make_map(spec: RunSpec):
     """A fresh, unfitted instance of the map of a transfer run."""
-    from interrobot.transfer import MAPS
-
     return MAPS.get(INITS.get(spec.init).settings().map).factory(spec.latent_dim, spec.seed)
 
 
@@ -226,16 +208,12 @@ def sources_of(spec: RunSpec) -> list[str]:
 
 def source_scratch_of(spec: RunSpec, source: str) -> RunSpec:
     """The scratch run of ``source`` whose experience the run maps (enough trials)."""
-    from interrobot.experiments.runs import scratch_spec
-
-    return scratch_spec(source, spec, max(spec.n_trials, spec.n_source_trials))
+    return spec.scratch_of(source, max(spec.n_trials, spec.n_source_trials))
 
 
 def correspondence_babbling(store: Store, spec: RunSpec, robot: str):
     """The babbling of ``robot`` (the run's target or a source) whose samples are the run's
     correspondences: every line of each star, or the first ``babble_lines`` of them."""
-    from interrobot.experiments.store import BABBLE_LINES
-
     data = store.babbling(robot, spec.seed, spec.planar)
     k = INITS.get(spec.init).settings().babble_lines
     return data if k is None else data.first_lines(k, BABBLE_LINES)
@@ -249,11 +227,9 @@ def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.nda
     sources are interleaved one trial at a time. The stats are those of the run's own source
     (the first), plus ``sources`` and per-source held-out errors when there are more.
     """
-    from interrobot.transfer.methods import combine_sources
-
     parts, per_source = [], {}
     for source in sources_of(spec):
-        X, tau, stats = _mapped_experience(store, spec, source)
+        X, tau, stats = mapped_experience(store, spec, source)
         parts.append((X, tau))
         per_source[source] = stats
     first = per_source[spec.source]
@@ -272,12 +248,11 @@ def transferred_samples(store: Store, spec: RunSpec) -> tuple[np.ndarray, np.nda
     return X, tau, stats
 
 
-def _mapped_experience(store: Store, spec: RunSpec, source: str):
-    from interrobot.robots import load_robot
-    from interrobot.transfer.base import resolve_latent_dim
-
+def mapped_experience(store: Store, spec: RunSpec, source: str):
+    """One source's scratch experience (its first ``n_source_trials`` trials, or the last
+    ``last``) mapped into the target's domain: (X, τ, the map's stats)."""
     settings = INITS.get(spec.init).settings()
-    if settings.map in ("pa", "lpa"):  # d is checked against both domains (4·DoF columns each)
+    if MAPS.get(settings.map).latent:  # d is checked against both domains (4·DoF columns each)
         resolve_latent_dim(
             spec.latent_dim, 4 * load_robot(source).n_dof, 4 * load_robot(spec.target).n_dof
         )
@@ -311,9 +286,6 @@ def heldout_split(session: np.ndarray) -> np.ndarray:
     lines; of ``k`` lines, the last ``k / 6`` of them, rounded up to whole samples); True marks
     a held-out row (:func:`interrobot.diagnostics.heldout_mask`). Every session needs at least
     2 rows, so that some are left to fit on."""
-    from interrobot.diagnostics import heldout_mask
-    from interrobot.exceptions import InvalidInputError
-
     sessions, counts = np.unique(session, return_counts=True)
     if counts.size and counts.min() < 2:
         s = sessions[np.argmin(counts)]
@@ -325,143 +297,8 @@ def heldout_split(session: np.ndarray) -> np.ndarray:
 
 def heldout_map_error(spec: RunSpec, Xs: np.ndarray, Xt: np.ndarray, session: np.ndarray) -> float:
     """Normalised MSE of the run's map on held-out correspondences, fitted on the rest."""
-    from interrobot.transfer import normalised_mse
-
     test = heldout_split(session)
     fmap = make_map(spec).fit(Xs[~test], Xt[~test])
     return float(np.mean(normalised_mse(Xt[test], fmap.transform(Xs[test]))))
 
 
-def _method(name: str, label: str, description: str, **settings) -> None:
-    """Register a transfer method beyond the paper (issue 15) as an initialisation."""
-    INITS.add(
-        name,
-        Initialisation(
-            _transfer_apart if settings.get("combine") else _transfer,
-            label,
-            needs_source=True,
-            needs=TRANSFER_NEEDS,
-            description=description,
-            transfer=TransferSettings(**settings),
-        ),
-    )
-
-
-# Candidates of experiment E6; their settings are compared on seeds 0-4 only
-# (scripts/select_transfer.py) and the chosen ones reported on seeds 5-9.
-_method("transfer-ridge-last5", "ridge, last 5", "ridge map, the source's last 5 trials only",
-        map="ridge", last=5)  # fmt: skip
-_method("transfer-ridge-s0.3", "ridge, strength 0.3", "ridge map, prior discounted to 0.3",
-        map="ridge", strength=0.3)  # fmt: skip
-_method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discounted to 0.3",
-        map="pa", strength=0.3)  # fmt: skip
-_method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",
-        map="ridge", extra_sources=("arm3",))  # fmt: skip
-
-
-# Fewer babbling lines (issue 15: the pincher's 14.4 s of babbling exceeds half of scratch's
-# time): the chosen method's map fitted on the correspondences of the first k lines of each star,
-# only their babbling time counted. Candidates of E6-select-babble (seeds 0-4).
-for _k in (6, 3, 1):
-    _method(f"transfer-ridge-s0.3-b{_k}", f"ridge, strength 0.3, {_k} lines",
-            f"ridge map, prior discounted to 0.3, {_k} babbling line(s) per star",
-            map="ridge", strength=0.3, babble_lines=_k)  # fmt: skip
-del _k
-_method("transfer-pa-s0.3-b3", "PA, strength 0.3, 3 lines",
-        "the paper's map, prior discounted to 0.3, 3 babbling lines per star",
-        map="pa", strength=0.3, babble_lines=3)  # fmt: skip
-
-
-# The transferred model kept apart (issue 15's method (c)): candidates of E6-select-apart.
-_method("transfer-ridge-res", "ridge, residual", "ridge map; the transferred model frozen, the "
-        "online one learns its residual", map="ridge", combine="residual")  # fmt: skip
-_method("transfer-ridge-res-b1", "ridge, residual, 1 line", "as transfer-ridge-res, 1 babbling "
-        "line per star", map="ridge", combine="residual", babble_lines=1)  # fmt: skip
-_method("transfer-ridge-conf", "ridge, confidence blend", "ridge map; the transferred and the "
-        "online model blended by confidence", map="ridge", combine="confidence")  # fmt: skip
-_method("transfer-pa-res", "PA, residual", "the paper's map; the transferred model frozen, the "
-        "online one learns its residual", map="pa", combine="residual")  # fmt: skip
-
-
-# Beside E6's candidates: the paper's map with the source's last 5 trials (issue 15's table).
-_method("transfer-pa-last5", "PA, last 5", "the paper's map, the source's last 5 trials only",
-        map="pa", last=5)  # fmt: skip
-
-
-# --------------------------------------------------------------------------- ablations (E6-ablate)
-def _ablation_base(store: Store, spec: RunSpec):
-    """The paper's transferred samples of the run (its one source) as ablations start from: X, τ,
-    the stats, the rows per source trial and the target robot."""
-    from interrobot.robots import load_robot
-
-    X, tau, stats = _mapped_experience(store, spec, spec.source)
-    per_trial = stats["n_transferred"] // stats.pop("n_source_trials_used")
-    return X, tau, stats, per_trial, load_robot(spec.target)
-
-
-def true_torques(robot, X: np.ndarray) -> np.ndarray:
-    """The robot's own inverse dynamics (``mj_inverse``) at every row of X = (q, q̇, q̈)."""
-    return np.array([robot.inverse_dynamics(*np.split(x, 3)) for x in X])
-
-
-def derived_velocity_samples(X: np.ndarray, tau: np.ndarray, per_trial: int, dt: float):
-    """Each trial's mapped q with q̇ and q̈ recomputed from it (:func:`states_from_positions`),
-    beside the mapped torques of the same rows (each trial loses its last row)."""
-    from interrobot.trajectories import states_from_positions
-
-    n = X.shape[1] // 3
-    xs, taus = [], []
-    for start in range(0, len(X), per_trial):
-        xs.append(np.hstack(states_from_positions(X[start : start + per_trial, :n], dt)))
-        taus.append(tau[start : start + per_trial - 1])
-    return np.vstack(xs), np.vstack(taus)
-
-
-def _change(new: np.ndarray, old: np.ndarray) -> float:
-    """How far the replaced part was from its replacement: normalised MSE, mean over columns."""
-    from interrobot.transfer import normalised_mse
-
-    return float(np.mean(normalised_mse(new, old)))
-
-
-def _ablate_true_torques(store: Store, spec: RunSpec, learner) -> Prepared:
-    X, tau, stats, _, robot = _ablation_base(store, spec)
-    true = true_torques(robot, X)
-    stats["ablation_replaced_nmse"] = _change(true, tau)  # the mapped labels' error
-    pretrain(learner, X, true)
-    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
-
-
-def _ablate_derived_velocities(store: Store, spec: RunSpec, learner) -> Prepared:
-    X, tau, stats, per_trial, robot = _ablation_base(store, spec)
-    X_new, tau_new = derived_velocity_samples(X, tau, per_trial, robot.control_dt)
-    n = X.shape[1] // 3
-    keep = np.ones(len(X), dtype=bool)
-    keep[per_trial - 1 :: per_trial] = False  # the rows derived_velocity_samples keeps
-    stats["ablation_replaced_nmse"] = _change(X_new[:, n:], X[keep, n:])  # mapped q̇, q̈'s error
-    stats["n_transferred"] = int(len(X_new))
-    pretrain(learner, X_new, tau_new)
-    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
-
-
-def _ablation(name: str, prepare, label: str, description: str) -> None:
-    INITS.add(
-        name,
-        Initialisation(
-            prepare,
-            label,
-            needs_source=True,
-            needs=TRANSFER_NEEDS,
-            description=description,
-            transfer=TransferSettings(map="pa"),
-            diagnostic=True,
-        ),
-    )
-
-
-# Oracle: labels from the target's own dynamics model, which transfer exists to avoid needing.
-_ablation("ablate-true-torques", _ablate_true_torques, "PA states, true torques",
-          "diagnostic: the paper's mapped states, labelled by the target's mj_inverse")  # fmt: skip
-# The mapped torques are kept as labels, as in issue 15's table: only the states change.
-_ablation("ablate-derived-velocities", _ablate_derived_velocities, "PA q, derived q̇ q̈",
-          "diagnostic: the paper's mapped q with q̇, q̈ as its time derivatives")  # fmt: skip

@@ -1,0 +1,93 @@
+"""Doing one run: :func:`run` builds the robot, the star's joint trajectory and the registered
+learner, hands it to the run's initialisation, learns online over the trials and writes the
+record last (its presence in the :class:`~interrobot.engine.store.Store` means "finished").
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+
+import numpy as np
+
+from interrobot.engine.inits import INITS, SOURCE_SCRATCH, source_scratch_of, sources_of
+from interrobot.engine.spec import BASELINE, RunSpec
+from interrobot.engine.store import Store
+from interrobot.learners import make_learner, save_learner
+from interrobot.learners.base import n_receptive_fields
+from interrobot.learning import LearnerFeedForward, LearningResult, learn_online
+from interrobot.robots import load_robot
+from interrobot.scenarios import star_key, star_trajectory
+from interrobot.storage import write_record
+
+__all__ = ["compile_learner_kernels", "run"]
+
+
+def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:
+    """Do one run (or load it if it is finished) and return its result record.
+
+    Args:
+        store: Where shared pieces and the finished run live.
+        spec: The run.
+        progress: Called as ``progress(trial, metrics)`` after each trial.
+        learner_path: Also save the trained learner there (its own format, else a pickle),
+            before the record; a finished run is redone if that file is missing. ``learn`` and
+            ``transfer`` pass ``store.learner_path(spec)``, so the file belongs to the run.
+    """
+    if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
+        return store.load(spec)
+    if SOURCE_SCRATCH in INITS.get(spec.init).needs:  # the experience it maps comes first
+        for source in sources_of(spec):
+            run(store, source_scratch_of(spec, source))
+    robot = load_robot(spec.target)
+    traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
+    configured = make_learner(spec.target, traj, spec.learner)
+    start = time.perf_counter()
+    prepared = INITS.get(spec.init).prepare(store, spec, configured)
+    init_time = time.perf_counter() - start
+    learner = prepared.learner  # the configured one, or a wrapper around it
+    result: LearningResult = learn_online(
+        robot, traj, learner, spec.n_trials, progress=progress, keep_experience=True
+    )
+    record = {
+        "spec": asdict(spec),
+        "key": spec.key,
+        "trial_length": traj.duration,
+        "babbling_time": prepared.babbling_time,
+        "init_wall_time": init_time,
+        "trials": result.rows(),
+        "n_receptive_fields": n_receptive_fields(learner),
+        # The key's learner and its settings (a wrapper's prior and online part share them).
+        "learner": {"class": type(configured).__name__, "params": configured.get_params()},
+        **prepared.stats,
+    }
+    result.first_log.save(store.first_log_path(spec))
+    result.last_log.save(store.last_log_path(spec))
+    if spec.init == BASELINE:
+        store.save_experience(spec, result.experience_X, result.experience_y)
+    if learner_path is not None:
+        save_learner(learner, learner_path)
+    write_record(store.result_path(spec), record)  # last: its presence means "finished"
+    return record
+
+
+def compile_learner_kernels(names: Sequence[str], robot: str = "youbot") -> None:
+    """Make each named learner (or variant) do what a run does — a batch fit, then the control
+    loop's calls — on a few synthetic samples of ``robot``'s size, so that numba compiles its
+    kernels (or loads them from its on-disk cache) before the real work: once here rather than
+    in every worker process at the start of its first run."""
+    arm = load_robot(robot)
+    traj = star_trajectory(arm, robot, "1")
+    n = arm.n_dof
+    rng = np.random.default_rng(0)
+    X = traj.q[0] + 0.01 * rng.standard_normal((8, n))
+    for name in dict.fromkeys(names):
+        ff = LearnerFeedForward(make_learner(robot, traj, name))
+        ff.learner.partial_fit(np.hstack([X, 0 * X, 0 * X]), 0.1 * X)
+        ff.fitted = True
+        zero = np.zeros(n)
+        ff.predict(X[0], zero, zero)
+        ff.update(X[1], zero, zero, 0.1 * X[1])
+        ff.update_predict(X[2], zero, zero, 0.1 * X[2], X[3], zero, zero)

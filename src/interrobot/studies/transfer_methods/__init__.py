@@ -1,0 +1,8 @@
+"""Transfer methods beyond the paper (issue 15): the candidate initialisations and the
+ablations that diagnose the paper's transfer (``inits``), the residual learner of round 3
+(``residual``), experiments E6-select*, E6, E6b and E6-ablate, and the selection command
+(``select``)."""
+
+# The initialisations first: the experiments name them.
+from interrobot.studies.transfer_methods import inits  # noqa: F401, I001  (registration)
+from interrobot.studies.transfer_methods import e6, e6_ablate  # noqa: F401  (registration)

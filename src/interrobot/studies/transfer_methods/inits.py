@@ -1,0 +1,168 @@
+"""The initialisations of the transfer-methods study (issue 15), registered in
+:data:`interrobot.engine.inits.INITS`: the candidates of E6-select*, the transferred model kept
+apart (round 3) and the ablations of the paper's transfer (E6-ablate, ``diagnostic=True``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import clone
+
+from interrobot.engine.inits import (
+    INITS,
+    TRANSFER_NEEDS,
+    Initialisation,
+    Prepared,
+    TransferSettings,
+    correspondence_babbling,
+    mapped_experience,
+    transfer_prepare,
+)
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
+from interrobot.learning import pretrain
+from interrobot.robots import load_robot
+from interrobot.studies.transfer_methods.residual import residual_on
+from interrobot.trajectories import states_from_positions
+from interrobot.transfer import normalised_mse
+
+
+def _method(name: str, label: str, description: str, **settings) -> None:
+    """Register a transfer method beyond the paper as an initialisation (a kept-apart one,
+    ``combine``, wraps the pre-trained learner)."""
+    INITS.add(
+        name,
+        Initialisation(
+            _transfer_apart if settings.get("combine") else transfer_prepare,
+            label,
+            needs_source=True,
+            needs=TRANSFER_NEEDS,
+            description=description,
+            transfer=TransferSettings(**settings),
+        ),
+    )
+
+
+def _transfer_apart(store: Store, spec: RunSpec, learner) -> Prepared:
+    """Issue 15's method (c): the learner pre-trained as :func:`_transfer` does becomes a frozen
+    prior; a fresh copy of it (same settings) learns online (``TransferSettings.combine``)."""
+    fresh = clone(learner)
+    prepared = transfer_prepare(store, spec, learner)
+    combine = INITS.get(spec.init).settings().combine
+    return Prepared(residual_on(prepared.learner, fresh, combine), prepared.babbling_time,
+                    prepared.stats)  # fmt: skip
+
+
+
+
+# Candidates of experiment E6; their settings are compared on seeds 0-4 only
+# (scripts/select_transfer.py) and the chosen ones reported on seeds 5-9.
+_method("transfer-ridge-last5", "ridge, last 5", "ridge map, the source's last 5 trials only",
+        map="ridge", last=5)  # fmt: skip
+_method("transfer-ridge-s0.3", "ridge, strength 0.3", "ridge map, prior discounted to 0.3",
+        map="ridge", strength=0.3)  # fmt: skip
+_method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discounted to 0.3",
+        map="pa", strength=0.3)  # fmt: skip
+_method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",
+        map="ridge", extra_sources=("arm3",))  # fmt: skip
+
+
+# Fewer babbling lines (issue 15: the pincher's 14.4 s of babbling exceeds half of scratch's
+# time): the chosen method's map fitted on the correspondences of the first k lines of each star,
+# only their babbling time counted. Candidates of E6-select-babble (seeds 0-4).
+for _k in (6, 3, 1):
+    _method(f"transfer-ridge-s0.3-b{_k}", f"ridge, strength 0.3, {_k} lines",
+            f"ridge map, prior discounted to 0.3, {_k} babbling line(s) per star",
+            map="ridge", strength=0.3, babble_lines=_k)  # fmt: skip
+del _k
+_method("transfer-pa-s0.3-b3", "PA, strength 0.3, 3 lines",
+        "the paper's map, prior discounted to 0.3, 3 babbling lines per star",
+        map="pa", strength=0.3, babble_lines=3)  # fmt: skip
+
+
+# The transferred model kept apart (issue 15's method (c)): candidates of E6-select-apart.
+_method("transfer-ridge-res", "ridge, residual", "ridge map; the transferred model frozen, the "
+        "online one learns its residual", map="ridge", combine="residual")  # fmt: skip
+_method("transfer-ridge-res-b1", "ridge, residual, 1 line", "as transfer-ridge-res, 1 babbling "
+        "line per star", map="ridge", combine="residual", babble_lines=1)  # fmt: skip
+_method("transfer-ridge-conf", "ridge, confidence blend", "ridge map; the transferred and the "
+        "online model blended by confidence", map="ridge", combine="confidence")  # fmt: skip
+_method("transfer-pa-res", "PA, residual", "the paper's map; the transferred model frozen, the "
+        "online one learns its residual", map="pa", combine="residual")  # fmt: skip
+
+
+# Beside E6's candidates: the paper's map with the source's last 5 trials (issue 15's table).
+_method("transfer-pa-last5", "PA, last 5", "the paper's map, the source's last 5 trials only",
+        map="pa", last=5)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- ablations (E6-ablate)
+def _ablation_base(store: Store, spec: RunSpec):
+    """The paper's transferred samples of the run (its one source) as ablations start from: X, τ,
+    the stats, the rows per source trial and the target robot."""
+    X, tau, stats = mapped_experience(store, spec, spec.source)
+    per_trial = stats["n_transferred"] // stats.pop("n_source_trials_used")
+    return X, tau, stats, per_trial, load_robot(spec.target)
+
+
+def true_torques(robot, X: np.ndarray) -> np.ndarray:
+    """The robot's own inverse dynamics (``mj_inverse``) at every row of X = (q, q̇, q̈)."""
+    return np.array([robot.inverse_dynamics(*np.split(x, 3)) for x in X])
+
+
+def derived_velocity_samples(X: np.ndarray, tau: np.ndarray, per_trial: int, dt: float):
+    """Each trial's mapped q with q̇ and q̈ recomputed from it (:func:`states_from_positions`),
+    beside the mapped torques of the same rows (each trial loses its last row)."""
+    n = X.shape[1] // 3
+    xs, taus = [], []
+    for start in range(0, len(X), per_trial):
+        xs.append(np.hstack(states_from_positions(X[start : start + per_trial, :n], dt)))
+        taus.append(tau[start : start + per_trial - 1])
+    return np.vstack(xs), np.vstack(taus)
+
+
+def _change(new: np.ndarray, old: np.ndarray) -> float:
+    """How far the replaced part was from its replacement: normalised MSE, mean over columns."""
+    return float(np.mean(normalised_mse(new, old)))
+
+
+def _ablate_true_torques(store: Store, spec: RunSpec, learner) -> Prepared:
+    X, tau, stats, _, robot = _ablation_base(store, spec)
+    true = true_torques(robot, X)
+    stats["ablation_replaced_nmse"] = _change(true, tau)  # the mapped labels' error
+    pretrain(learner, X, true)
+    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
+
+
+def _ablate_derived_velocities(store: Store, spec: RunSpec, learner) -> Prepared:
+    X, tau, stats, per_trial, robot = _ablation_base(store, spec)
+    X_new, tau_new = derived_velocity_samples(X, tau, per_trial, robot.control_dt)
+    n = X.shape[1] // 3
+    keep = np.ones(len(X), dtype=bool)
+    keep[per_trial - 1 :: per_trial] = False  # the rows derived_velocity_samples keeps
+    stats["ablation_replaced_nmse"] = _change(X_new[:, n:], X[keep, n:])  # mapped q̇, q̈'s error
+    stats["n_transferred"] = int(len(X_new))
+    pretrain(learner, X_new, tau_new)
+    return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
+
+
+def _ablation(name: str, prepare, label: str, description: str) -> None:
+    INITS.add(
+        name,
+        Initialisation(
+            prepare,
+            label,
+            needs_source=True,
+            needs=TRANSFER_NEEDS,
+            description=description,
+            transfer=TransferSettings(map="pa"),
+            diagnostic=True,
+        ),
+    )
+
+
+# Oracle: labels from the target's own dynamics model, which transfer exists to avoid needing.
+_ablation("ablate-true-torques", _ablate_true_torques, "PA states, true torques",
+          "diagnostic: the paper's mapped states, labelled by the target's mj_inverse")  # fmt: skip
+# The mapped torques are kept as labels, as in issue 15's table: only the states change.
+_ablation("ablate-derived-velocities", _ablate_derived_velocities, "PA q, derived q̇ q̈",
+          "diagnostic: the paper's mapped q with q̇, q̈ as its time derivatives")  # fmt: skip
