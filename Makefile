@@ -18,7 +18,8 @@ reproduce: $(STAMP)
 	$(BIN)/interrobot reproduce --quick --out $(OUT)
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks scripts
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)

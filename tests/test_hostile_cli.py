@@ -319,7 +319,7 @@ def test_seeds_range_and_list_are_exactly_those(tmp_path, capsys, monkeypatch):
     from interrobot.commands import reproduce
 
     seen = {}
-    monkeypatch.setattr(reproduce, "run_grid", lambda root, specs, **kw: seen.setdefault("s", specs))
+    monkeypatch.setattr(reproduce, "run_grid", lambda root, specs, **kw: seen.setdefault("s", specs))  # noqa: E501
     monkeypatch.setattr(reproduce, "write_report", lambda *a, seeds, **kw: seen.update(seeds=seeds))
     for text, seeds in (("5-6", (5, 6)), ("3,7", (3, 7)), ("2", (0, 1))):
         seen.clear()

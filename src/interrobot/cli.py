@@ -19,7 +19,7 @@ from interrobot.exceptions import InterrobotError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    studies.load()  # the studies' experiments, initialisations and learners: the choices offered
+    loaded = studies.load()  # the studies' experiments, initialisations and learners
     parser = argparse.ArgumentParser(
         prog="interrobot",
         description=(
@@ -38,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"interrobot.commands.{name}").add_parser(sub)
+    for study in loaded:  # a study's own commands (selection, diagnosis)
+        for command in getattr(importlib.import_module(study), "COMMANDS", ()):
+            command.add_parser(sub)
     return parser
 
 

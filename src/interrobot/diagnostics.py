@@ -16,6 +16,7 @@ import numpy as np
 from sklearn.base import clone
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.learners.base import Ability, require
 from interrobot.transfer import normalised_mse
 
 #: Variable groups of a transfer-domain row x = (q, q̇, q̈, τ), n columns each.
@@ -89,10 +90,7 @@ def learner_summary(learner) -> dict:
         and ``rf_sum_w`` (its activation-weighted count), each summarised as ``median``,
         ``q10``, ``q90``, ``total`` in lists over outputs.
     """
-    if not hasattr(learner, "receptive_fields"):
-        raise InvalidParameterError(
-            f"learner_summary needs an LWPR (receptive_fields), got {type(learner).__name__}"
-        )
+    require(learner, Ability.RECEPTIVE_FIELDS, "learner_summary")
     n_out = int(learner.n_outputs_)
     n_rf = [int(v) for v in learner.n_receptive_fields_]
     out: dict = {"n_data": int(learner.n_data_), "n_rf": n_rf}

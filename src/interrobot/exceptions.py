@@ -15,6 +15,11 @@ class InvalidParameterError(InterrobotError, ValueError):
     """A hyper-parameter or argument is outside its valid range."""
 
 
+class MissingAbilityError(InvalidParameterError):
+    """A learner lacks an ability (``learners.base.Ability``) that an initialisation or the
+    analysis needs."""
+
+
 class InvalidInputError(InterrobotError, ValueError):
     """Data passed in has the wrong shape, non-finite values or is otherwise unusable."""
 

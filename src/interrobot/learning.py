@@ -21,6 +21,7 @@ from interrobot.exceptions import (
     InvalidParameterError,
     NotFittedError,
 )
+from interrobot.learners.base import Ability, abilities_of
 from interrobot.storage import load_npz_checked, save_npz_atomic
 from interrobot.trajectories import (
     JointTrajectory,
@@ -43,11 +44,14 @@ class LearnerFeedForward(FeedForward):
     def __init__(self, learner) -> None:
         self.learner = learner
         self.fitted = is_fitted(learner)
-        # Learners with single-sample fast paths (LWPR) skip the batch conversions, and one
-        # with a fused update-and-predict call (LWPR) makes a control period one kernel call.
-        self._predict_one = getattr(learner, "predict_one", None)
-        self._update_one = getattr(learner, "update_one", None)
-        self._update_predict_one = getattr(learner, "update_predict_one", None)
+        # Learners with single-sample fast paths skip the batch conversions, and one with a
+        # fused update-and-predict call (LWPR) makes a control period one kernel call.
+        can = abilities_of(learner)
+        self._predict_one = learner.predict_one if Ability.PREDICT_ONE in can else None
+        self._update_one = learner.update_one if Ability.UPDATE_ONE in can else None
+        self._update_predict_one = (
+            learner.update_predict_one if Ability.UPDATE_PREDICT_ONE in can else None
+        )
 
     def predict(self, q, qd, qdd):
         if not self.fitted:

@@ -25,6 +25,7 @@ import numpy as np
 
 from interrobot.diagnostics import heldout_mask
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learning import BABBLE_LINES, pretrain
 from interrobot.registry import Registry
 from interrobot.robots import load_robot
@@ -76,6 +77,9 @@ class TransferSettings:
         ``"confidence"``: the pre-trained learner becomes a frozen prior and a fresh copy learns
         online, its residual or blended by confidence (the transfer-methods study's
         ``ResidualLearner``; issue 15's method (c)).
+    strength_fallback: What a ``strength`` below 1 does with a learner that cannot
+        ``discount`` (``learners.base.Ability``): None, refuse it in one line; ``"subsample"``,
+        pre-train on an evenly spaced ``strength`` fraction of the samples instead.
     babble_lines: Fit the map on the correspondences of only the first ``babble_lines`` of the
         babbling lines of each star (both robots' samples of those lines) and count only the
         target's babbling time of those lines; None: all of them (the paper's).
@@ -87,11 +91,16 @@ class TransferSettings:
     extra_sources: tuple[str, ...] = ()
     babble_lines: int | None = None
     combine: str | None = None
+    strength_fallback: str | None = None
 
     def __post_init__(self) -> None:
         if self.combine not in (None, "residual", "confidence"):
             raise InvalidParameterError(
                 f"combine must be None, 'residual' or 'confidence', got {self.combine!r}"
+            )
+        if self.strength_fallback not in (None, "subsample"):
+            raise InvalidParameterError(
+                f"strength_fallback must be None or 'subsample', got {self.strength_fallback!r}"
             )
         if self.combine is not None and self.strength != 1.0:
             raise InvalidParameterError(
@@ -99,6 +108,19 @@ class TransferSettings:
                 f"{self.strength!r}"
             )
 
+        self._check_lines()
+
+    def required_abilities(self) -> tuple[Ability, ...]:
+        """What the learner must be able to do: discount a prior weaker than 1 (unless the
+        fallback is declared), give its confidence for a confidence blend."""
+        need = []
+        if self.strength != 1.0 and self.strength_fallback is None:
+            need.append(Ability.DISCOUNT)
+        if self.combine == "confidence":
+            need.append(Ability.CONFIDENCE)
+        return tuple(need)
+
+    def _check_lines(self) -> None:
         k = self.babble_lines
         if k is not None and (isinstance(k, bool) or not isinstance(k, int)
                               or not 1 <= k <= BABBLE_LINES):  # fmt: skip
@@ -139,6 +161,13 @@ class Initialisation:
     def settings(self) -> TransferSettings:
         return self.transfer if self.transfer is not None else TransferSettings(self.map)
 
+    def check_learner(self, name: str, learner: Any) -> None:
+        """Refuse, in one line naming both, a learner without an ability this initialisation
+        needs (before any of its work is done)."""
+        if self.transfer is not None:
+            for ability in self.transfer.required_abilities():
+                require(learner, ability, f"initialisation {name!r}")
+
 
 def _scratch(store: Store, spec: RunSpec, learner) -> Prepared:
     return Prepared(learner)
@@ -153,12 +182,14 @@ def _random(store: Store, spec: RunSpec, learner) -> Prepared:
 def transfer_prepare(store: Store, spec: RunSpec, learner) -> Prepared:
     """The paper's transfer (with the run's :class:`TransferSettings`): the learner pre-trained
     on the sources' mapped experience."""
+    settings = INITS.get(spec.init).settings()
+    discount = Ability.DISCOUNT in abilities_of(learner)
     X, tau, stats = transferred_samples(store, spec)
-    strength = INITS.get(spec.init).settings().strength
-    if strength == 1.0:
+    if settings.strength == 1.0:
         pretrain(learner, X, tau)  # the paper's: one pass, in order
     else:
-        stats.update(pretrain_with_strength(learner, X, tau, strength))
+        stats.update(pretrain_with_strength(learner, X, tau, settings.strength,
+                                            discount=discount))  # fmt: skip
     return Prepared(learner, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 

@@ -38,14 +38,16 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
     """
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
-    if SOURCE_SCRATCH in INITS.get(spec.init).needs:  # the experience it maps comes first
-        for source in sources_of(spec):
-            run(store, source_scratch_of(spec, source))
+    entry = INITS.get(spec.init)
     robot = load_robot(spec.target)
     traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
     configured = make_learner(spec.target, traj, spec.learner)
+    entry.check_learner(spec.init, configured)  # before any of the work
+    if SOURCE_SCRATCH in entry.needs:  # the experience it maps comes first
+        for source in sources_of(spec):
+            run(store, source_scratch_of(spec, source))
     start = time.perf_counter()
-    prepared = INITS.get(spec.init).prepare(store, spec, configured)
+    prepared = entry.prepare(store, spec, configured)
     init_time = time.perf_counter() - start
     learner = prepared.learner  # the configured one, or a wrapper around it
     result: LearningResult = learn_online(

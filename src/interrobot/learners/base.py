@@ -12,11 +12,12 @@ import os
 import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from interrobot.exceptions import InvalidParameterError
+from interrobot.exceptions import InvalidParameterError, MissingAbilityError
 from interrobot.registry import Registry
 from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
@@ -25,20 +26,67 @@ from interrobot.trajectories import JointTrajectory
 from interrobot.validation import validate_params
 
 
+class Ability(StrEnum):
+    """What a learner can do beyond the contract every learner follows (:class:`Learner`).
+
+    A learner class declares its abilities in ``abilities`` (a class attribute); the control
+    loop, the initialisations and the analysis use only what is declared
+    (:func:`abilities_of`), and one that needs an ability the learner lacks fails in one line
+    (:func:`require`).
+    """
+
+    #: ``predict_one(x) -> (n_out,)``: one sample, the control loop's hot path.
+    PREDICT_ONE = "predict_one"
+    #: ``update_one(x, y)``: learn one sample.
+    UPDATE_ONE = "update_one"
+    #: ``update_predict_one(x, y, x_next) -> (n_out,)``: learn one sample, predict the next.
+    UPDATE_PREDICT_ONE = "update_predict_one"
+    #: ``save(path)`` and a classmethod ``load(path)`` in the learner's own file format.
+    SAVE = "save"
+    #: ``discount(factor)``: scale the accumulated statistics (a prior's strength).
+    DISCOUNT = "discount"
+    #: ``predict(X, return_conf=True) -> (y, sd)``: predictive standard deviation (LWPR).
+    CONFIDENCE = "confidence"
+    #: ``predict(X, return_std=True) -> (y, sd)``: GP predictive standard deviation.
+    PREDICTIVE_STD = "predictive_std"
+    #: ``receptive_fields(output)`` and ``n_receptive_fields_``: local models to inspect.
+    RECEPTIVE_FIELDS = "receptive_fields"
+
+
 @runtime_checkable
 class Learner(Protocol):
-    """The learner contract (scikit-learn's, plus optional fast single-sample paths).
+    """The learner contract: scikit-learn's estimator (``partial_fit``, ``predict``,
+    ``get_params``), plus the :class:`Ability` set it declares.
 
-    Inputs are rows x = (q, q̇, q̈) of 3·DoF columns, outputs τ of DoF columns. Optional methods,
-    used when present: ``predict_one(x) -> (n_out,)`` and ``update_one(x, y)`` (the control loop's
-    hot path, one call per 10 ms period), ``save(path)`` and a classmethod ``load(path)``.
+    Inputs are rows x = (q, q̇, q̈) of 3·DoF columns, outputs τ of DoF columns.
     """
+
+    abilities: frozenset[Ability]
 
     def partial_fit(self, X: Any, y: Any) -> Any: ...
 
     def predict(self, X: Any) -> Any: ...
 
     def get_params(self, deep: bool = True) -> dict: ...
+
+
+def abilities_of(learner: Any) -> frozenset[Ability]:
+    """The abilities a learner declares (none for an estimator that declares none: nothing is
+    guessed from its methods)."""
+    declared = getattr(type(learner), "abilities", frozenset())
+    return frozenset(Ability(a) for a in declared)
+
+
+def require(learner: Any, ability: Ability, who: str) -> None:
+    """Raise :class:`MissingAbilityError` naming ``who``, the ability and the learner if the
+    learner does not declare ``ability``."""
+    have = abilities_of(learner)
+    if ability not in have:
+        listed = ", ".join(sorted(have)) or "none"
+        raise MissingAbilityError(
+            f"{who} needs a learner with {ability.value!r}; {type(learner).__name__} has "
+            f"{listed}"
+        )
 
 
 @dataclass(frozen=True)
@@ -183,7 +231,7 @@ def norm_in_for(traj: JointTrajectory) -> np.ndarray:
 
 def save_learner(learner: Learner, path: str | os.PathLike) -> None:
     """Save with the learner's own ``save`` (a documented format), else pickle it; atomically."""
-    if hasattr(learner, "save"):
+    if Ability.SAVE in abilities_of(learner):
         learner.save(path)
         return
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -192,5 +240,6 @@ def save_learner(learner: Learner, path: str | os.PathLike) -> None:
 
 def n_receptive_fields(learner: Learner) -> list[int] | None:
     """Receptive fields per output of a local learner (LWPR), else None."""
-    n = getattr(learner, "n_receptive_fields_", None)
-    return None if n is None else [int(v) for v in np.atleast_1d(n)]
+    if Ability.RECEPTIVE_FIELDS not in abilities_of(learner):
+        return None
+    return [int(v) for v in np.atleast_1d(learner.n_receptive_fields_)]

@@ -52,6 +52,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
+from interrobot.learners.base import Ability
 from interrobot.learners.rff import task_scales
 from interrobot.validation import Integral, Interval, Real, validate_params
 
@@ -263,6 +264,9 @@ class LocalGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     """
 
     _file_format, _file_version = FILE_FORMAT, FILE_VERSION
+    abilities = frozenset(
+        {Ability.PREDICT_ONE, Ability.UPDATE_ONE, Ability.SAVE, Ability.PREDICTIVE_STD}
+    )
     _parameter_constraints: dict = {
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "signal_var": [Interval(Real, 0, None, closed="neither")],

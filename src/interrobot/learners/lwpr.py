@@ -32,7 +32,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
-from interrobot.learners.base import norm_in_for
+from interrobot.learners.base import Ability, norm_in_for
 from interrobot.storage import json_types, save_npz_atomic
 from interrobot.validation import StrOptions, validate_params
 
@@ -116,6 +116,17 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     # Declarative constraints (interrobot.validation); the other parameters are checked by
     # _validated, which also brings the array-valued ones to their final shape.
+    abilities = frozenset(
+        {
+            Ability.PREDICT_ONE,
+            Ability.UPDATE_ONE,
+            Ability.UPDATE_PREDICT_ONE,
+            Ability.SAVE,
+            Ability.DISCOUNT,
+            Ability.CONFIDENCE,
+            Ability.RECEPTIVE_FIELDS,
+        }
+    )
     _parameter_constraints: dict[str, list[Any]] = {
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
     }

@@ -53,7 +53,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
 from interrobot.learners import _gp
-from interrobot.learners.base import norm_in_for
+from interrobot.learners.base import Ability, norm_in_for
 from interrobot.robots import load_robot
 from interrobot.validation import Integral, Interval, Real, validate_params
 
@@ -179,6 +179,9 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     _fitted_attribute = "w_"  # present once fitted (see _gp.KernelEstimatorMixin)
     _file_format, _file_version = FILE_FORMAT, FILE_VERSION
     _file_versions_read = (1, 2)
+    abilities = frozenset(
+        {Ability.PREDICT_ONE, Ability.UPDATE_ONE, Ability.SAVE, Ability.PREDICTIVE_STD}
+    )
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
         "length_scale": [Interval(Real, 0, None, closed="neither"), "array-like"],

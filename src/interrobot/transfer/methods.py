@@ -74,15 +74,18 @@ def trial_rows(trials: Sequence[int], samples_per_trial: int, every: int = 1) ->
     return rows
 
 
-def pretrain_with_strength(learner, X: np.ndarray, y: np.ndarray, strength: float = 1.0) -> dict:
+def pretrain_with_strength(
+    learner, X: np.ndarray, y: np.ndarray, strength: float = 1.0, *, discount: bool
+) -> dict:
     """Pre-train ``learner`` on transferred samples so that they count as ``strength`` (a
     fraction in (0, 1]) of the same number of the target's own samples.
 
-    If the learner has ``discount(factor)`` (LWPR scales its accumulated sufficient statistics),
-    it is pre-trained on all samples and then discounted by ``strength``: its receptive fields and
-    their local models stay, and the target's own data outweigh them sooner. Otherwise (the
-    fallback, for learners without sufficient statistics to scale) it is pre-trained on an evenly
-    spaced ``strength`` fraction of the samples, which is the prior of that many samples.
+    With ``discount`` (the learner declares ``discount(factor)``: LWPR scales its accumulated
+    sufficient statistics) it is pre-trained on all samples and then discounted by ``strength``:
+    its receptive fields and their local models stay, and the target's own data outweigh them
+    sooner. Without (a fallback the caller chooses, for learners without sufficient statistics
+    to scale) it is pre-trained on an evenly spaced ``strength`` fraction of the samples, which
+    is the prior of that many samples.
 
     Returns:
         ``{"prior_strength": strength, "strength_method": "discount" | "subsample" | "none",
@@ -97,7 +100,7 @@ def pretrain_with_strength(learner, X: np.ndarray, y: np.ndarray, strength: floa
     if strength == 1.0:
         learner.partial_fit(X, y)
         method, n = "none", len(X)
-    elif hasattr(learner, "discount"):
+    elif discount:
         learner.partial_fit(X, y)
         learner.discount(float(strength))
         method, n = "discount", len(X)

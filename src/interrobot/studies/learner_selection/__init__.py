@@ -4,4 +4,11 @@
 Builds on :mod:`interrobot.studies.transfer_methods` (E7 compares the transfer method chosen
 there): delete both together."""
 
-from interrobot.studies.learner_selection import e7  # noqa: F401  (registration)
+from interrobot.studies.learner_selection import (  # noqa: E402
+    calibration,
+    e7,  # noqa: F401  (registration)
+    gp_pretraining,
+)
+
+#: The study's commands (``interrobot gp-pretraining``, ``interrobot learner-calibration``).
+COMMANDS = (gp_pretraining, calibration)

@@ -6,3 +6,7 @@ ablations that diagnose the paper's transfer (``inits``), the residual learner o
 # The initialisations first: the experiments name them.
 from interrobot.studies.transfer_methods import inits  # noqa: F401, I001  (registration)
 from interrobot.studies.transfer_methods import e6, e6_ablate  # noqa: F401  (registration)
+from interrobot.studies.transfer_methods import select  # noqa: E402
+
+#: The study's commands (``interrobot select-transfer``).
+COMMANDS = (select,)

@@ -2,7 +2,7 @@
 threshold-free measures of docs/protocol.md (time to accuracy, excess error) and the robust
 convergence rule beside the strict one. E6 runs on E1's pairs (youbot ↔ pincher, d = 16), E6b on
 E2's (youbot ↔ arm3, d = 7). The methods' settings were chosen on seeds 0-4
-(scripts/select_transfer.py); the report's numbers are meant for seeds 5-9."""
+(interrobot select-transfer); the report's numbers are meant for seeds 5-9."""
 
 from __future__ import annotations
 
@@ -313,11 +313,11 @@ def _add(name: str, title: str, pairs, methods: tuple[str, ...], d: int, paper: 
 
 _add("E6-select", "choosing the transfer method beyond the paper (seeds 0-4 only)", E1_PAIRS,
      (*CANDIDATES, "transfer-ridge-multi"), 16, GOAL_CLAIM)  # fmt: skip
-#: Chosen on seeds 0-4 by scripts/select_transfer.py (E6-select); reported on seeds 5-9.
+#: Chosen on seeds 0-4 by interrobot select-transfer (E6-select); reported on seeds 5-9.
 CHOSEN = ("transfer-ridge-s0.3",)
 #: Round 2 (issue 15, fewer babbling lines): the chosen method with its map fitted on the first
 #: k babbling lines of each star, beside it with all 12; the same rule, seeds 0-4 only
-#: (``scripts/select_transfer.py STORE --experiment E6-select-babble``).
+#: (``interrobot select-transfer STORE --experiment E6-select-babble``).
 BABBLE_CANDIDATES = ("transfer-ridge-s0.3-b6", "transfer-ridge-s0.3-b3", "transfer-ridge-s0.3-b1",
                      "transfer-pa-s0.3-b3")  # fmt: skip
 _add("E6-select-babble", "choosing how many babbling lines transfer needs (seeds 0-4 only)",
@@ -325,7 +325,7 @@ _add("E6-select-babble", "choosing how many babbling lines transfer needs (seeds
 #: Chosen on seeds 0-4 by the same rule among them (E6-select-babble); reported by E6.
 BABBLE_CHOSEN = ("transfer-ridge-s0.3-b1",)
 #: Round 3 (issue 15's method (c)): the transferred model kept apart, beside round 2's choice;
-#: the same rule, seeds 0-4 only (``scripts/select_transfer.py STORE --experiment
+#: the same rule, seeds 0-4 only (``interrobot select-transfer STORE --experiment
 #: E6-select-apart``).
 APART_CANDIDATES = ("transfer-ridge-res", "transfer-ridge-res-b1", "transfer-ridge-conf",
                     "transfer-pa-res")  # fmt: skip

@@ -55,11 +55,13 @@ def _transfer_apart(store: Store, spec: RunSpec, learner) -> Prepared:
 
 
 # Candidates of experiment E6; their settings are compared on seeds 0-4 only
-# (scripts/select_transfer.py) and the chosen ones reported on seeds 5-9.
+# (interrobot select-transfer) and the chosen ones reported on seeds 5-9.
 _method("transfer-ridge-last5", "ridge, last 5", "ridge map, the source's last 5 trials only",
         map="ridge", last=5)  # fmt: skip
+# E7 compares it across learners: the GP learners, which cannot discount, take the declared
+# fallback (a 0.3 fraction of the samples; recorded as strength_method "subsample").
 _method("transfer-ridge-s0.3", "ridge, strength 0.3", "ridge map, prior discounted to 0.3",
-        map="ridge", strength=0.3)  # fmt: skip
+        map="ridge", strength=0.3, strength_fallback="subsample")  # fmt: skip
 _method("transfer-pa-s0.3", "PA, strength 0.3", "the paper's map, prior discounted to 0.3",
         map="pa", strength=0.3)  # fmt: skip
 _method("transfer-ridge-multi", "ridge, 2 sources", "ridge maps from the source and arm3",

@@ -10,7 +10,7 @@ frozen from then on, and an *online* learner that learns from the target's own s
 - ``combine="confidence"``: the online learner learns y itself and the two predictions are
   blended by their confidences (inverse-variance weights from ``predict(X, return_conf=True)``,
   which LWPR offers: its confidence is 1e20 where no receptive field is active, so the prior
-  rules there). A learner without ``return_conf`` counts as confidence 1.
+  rules there). A learner that does not declare its confidence is refused.
 
 The wrapper follows the learner protocol of ``interrobot.learning`` (``partial_fit``, ``predict``,
 ``predict_one``, ``update_one``, ``fit``) and pickles (``learners.save_learner`` pickles
@@ -25,24 +25,20 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 
 from interrobot.exceptions import InvalidInputError, NotFittedError
+from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learning import is_fitted as _is_fitted
 from interrobot.validation import StrOptions, validate_params
 
 
 def _one(learner, x: np.ndarray) -> np.ndarray:
-    f = getattr(learner, "predict_one", None)
-    if f is not None:
-        return np.asarray(f(x), dtype=float).reshape(-1)
+    if Ability.PREDICT_ONE in abilities_of(learner):
+        return np.asarray(learner.predict_one(x), dtype=float).reshape(-1)
     return np.asarray(learner.predict(np.asarray(x, dtype=float)[None, :]), dtype=float).reshape(-1)
 
 
 def _predict_conf(learner, X2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(n, n_out) predictions and confidences (standard deviations); conf 1 without support."""
-    try:
-        y, c = learner.predict(X2, return_conf=True)
-    except TypeError:
-        y = learner.predict(X2)
-        c = np.ones_like(np.asarray(y, dtype=float))
+    """(n, n_out) predictions and confidences (standard deviations)."""
+    y, c = learner.predict(X2, return_conf=True)
     y = np.asarray(y, dtype=float).reshape(len(X2), -1)
     return y, np.asarray(c, dtype=float).reshape(y.shape)
 
@@ -60,6 +56,7 @@ class ResidualLearner(RegressorMixin, BaseEstimator):
         n_outputs_: Number of outputs (from the prior).
     """
 
+    abilities = frozenset({Ability.PREDICT_ONE, Ability.UPDATE_ONE})
     _parameter_constraints: dict = {
         "prior": "no_validation",
         "online": "no_validation",
@@ -135,7 +132,7 @@ class ResidualLearner(RegressorMixin, BaseEstimator):
 
     def update_one(self, x: np.ndarray, y: Any) -> None:
         """One sample x (n,), y (n_outputs,)."""
-        if self.combine != "residual" or not hasattr(self.online, "update_one"):
+        if self.combine != "residual" or Ability.UPDATE_ONE not in abilities_of(self.online):
             self.partial_fit(np.asarray(x, dtype=float).reshape(1, -1), np.reshape(y, (1, -1)))
             return
         r = np.asarray(y, dtype=float).reshape(-1) - _one(self.prior, x)
@@ -152,5 +149,8 @@ class ResidualLearner(RegressorMixin, BaseEstimator):
 
 def residual_on(prior, fresh, combine: str = "residual") -> ResidualLearner:
     """The wrapper an initialisation returns: ``prior`` pre-trained, ``fresh`` an untrained
-    learner of the same configuration (e.g. the hook's learner before pre-training, cloned)."""
+    learner of the same configuration (e.g. the hook's learner before pre-training, cloned).
+    A confidence blend needs learners that give their confidence (:class:`Ability`)."""
+    if combine == "confidence":
+        require(prior, Ability.CONFIDENCE, "a confidence blend of the transferred model")
     return ResidualLearner(prior=prior, online=clone(fresh), combine=combine)

@@ -16,8 +16,8 @@ from interrobot.analysis.tables import table_ii
 from interrobot.studies.learner_selection.e7 import SELECT_LEARNERS
 from interrobot.studies.transfer_methods.e6 import CHOSEN as TRANSFER_CHOSEN
 
-from .records import curve as _curve
-from .records import record
+from ...records import curve as _curve
+from ...records import record
 
 E7 = EXPERIMENTS["E7"]
 E1 = EXPERIMENTS["E1"]

@@ -23,7 +23,7 @@ from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, b
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_spec, star_trajectory
 
-from .small_transfer import SMALL, with_small_experience
+from ...small_transfer import SMALL, with_small_experience
 
 #: Samples of one babbling line at the 100 Hz control rate.
 PER_LINE = round(LINE_TIME / 0.01)

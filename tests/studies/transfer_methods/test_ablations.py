@@ -9,13 +9,14 @@ import pytest
 
 from interrobot.analysis.experiment import EXPERIMENTS, get_experiments
 from interrobot.engine.inits import INITS, TransferSettings, transferred_samples
+from interrobot.engine.runs import run
 from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.robots import load_robot
 from interrobot.trajectories import states_from_positions
 
-from .small_transfer import SMALL
+from ...small_transfer import SMALL
 
 ABLATIONS = ("ablate-true-torques", "ablate-derived-velocities")
 
@@ -30,7 +31,10 @@ class _Capture:
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    return Store(tmp_path_factory.mktemp("ablations"))
+    """A store holding the tiny case's source scratch run (the experience transfer maps)."""
+    store = Store(tmp_path_factory.mktemp("ablations"))
+    run(store, RunSpec(init="transfer-pa", **SMALL).source_scratch())
+    return store
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +84,9 @@ def test_derived_velocities_are_the_finite_differences_of_the_mapped_q(store, pa
 def test_states_from_positions_recover_a_measured_trial(store):
     # On the source's own measured trial, q̇ from q alone is close to the measured q̇.
     youbot = dict(target="youbot", star="1", n_trials=5, n_source_trials=5, planar=True)
-    X, _ = store.experience(RunSpec(init="scratch", **youbot).scratch())
+    scratch = RunSpec(init="scratch", **youbot).scratch()
+    run(store, scratch)
+    X, _ = store.experience(scratch)
     per, n = len(X) // 5, X.shape[1] // 3
     q, qd, qdd = states_from_positions(X[:per, :n], 0.01)
     from interrobot.transfer import normalised_mse

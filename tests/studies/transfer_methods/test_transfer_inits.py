@@ -13,8 +13,8 @@ from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.studies.transfer_methods.e6 import meets_goal, summary
 
-from .records import record as _rec
-from .small_transfer import SMALL
+from ...records import record as _rec
+from ...small_transfer import SMALL
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from interrobot.scenarios import star_key, star_trajectory
 from interrobot.storage import json_text
 from interrobot.studies.transfer_methods.residual import ResidualLearner
 
-from .small_transfer import SMALL, with_small_experience
+from ...small_transfer import SMALL, with_small_experience
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,80 @@
+"""``interrobot select-transfer STORE``: choose E6's transfer method on the selection seeds by
+the rule declared in docs/protocol.md ("Choosing the transfer method").
+
+STORE is the store of a ``reproduce E6-select --seeds 0-4`` run (or of the selection experiment
+named by ``--experiment``, e.g. E6-select-babble). Prints the E6 table of those seeds and the
+chosen method; reads no run of any other seed. The candidates are the experiment's
+initialisations other than scratch, random and the paper's transfer-pa.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import numpy as np
+
+from interrobot.analysis.experiment import get_experiments
+from interrobot.analysis.groups import group_records
+from interrobot.arguments import format_seeds, seeds_type
+from interrobot.engine.store import Store
+from interrobot.exceptions import InvalidParameterError
+from interrobot.studies.transfer_methods.e6 import summary, table
+
+#: The initialisations every E6 experiment holds beside its candidates.
+BASELINES = ("scratch", "random", "transfer-pa")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "select-transfer",
+        help="choose the transfer method beyond the paper on the selection seeds (study)",
+        description=__doc__.split("\n\n", 1)[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("store", help="store folder of the selection experiment's runs")
+    p.add_argument("--seeds", type=seeds_type, default=tuple(range(5)),
+                   help="selection seeds (default 0-4; 5-9 are for the reports)")  # fmt: skip
+    p.add_argument("--experiment", default="E6-select",
+                   help="the selection experiment (default E6-select)")  # fmt: skip
+    p.set_defaults(func=run)
+    return p
+
+
+def choose(groups, exp) -> tuple[str, dict[str, tuple[float, float]]]:
+    """The rule: the candidate with the lowest mean over targets of its worst mean
+    time-to-accuracy ratio, ties broken by the larger excess-error saving; returns it and every
+    scored candidate's (worst ratio, -excess saving)."""
+    targets = sorted({t for _, t in exp.pairs})
+    score = {}
+    for init in exp.inits:
+        if init in BASELINES:
+            continue
+        sums = [summary(groups, exp, t, init) for t in targets]
+        if any(s is None for s in sums):
+            continue
+        worst = float(np.mean([np.max(s["ratio_mean"]) for s in sums]))
+        excess = float(np.mean([s["excess"].mean() for s in sums]))
+        score[init] = (worst, -excess)
+    if not score:
+        raise InvalidParameterError(
+            f"no candidate of {exp.name} has finished runs for every target at these seeds"
+        )
+    return min(score, key=score.get), score
+
+
+def run(args: argparse.Namespace) -> int:
+    if not os.path.isdir(args.store):
+        raise InvalidParameterError(f"store {args.store!r} is not a folder")
+    (exp,) = get_experiments([args.experiment])
+    store = Store(args.store)
+    records = [store.load(s) for s in exp.runs(args.seeds) if store.has(s)]
+    groups = group_records(records)
+    _, md = table(groups, exp)
+    print("\n".join(md))
+    chosen, score = choose(groups, exp)
+    for init, (worst, excess) in score.items():
+        print(f"{init}: mean over targets of the worst mean ratio {worst:.3f}, "
+              f"excess-error saving {-excess:.3f}")  # fmt: skip
+    print(f"chosen on seeds {format_seeds(args.seeds)}: {chosen}")
+    return 0

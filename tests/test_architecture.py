@@ -1,0 +1,144 @@
+"""Architecture II: studies register through one loader, the engine and the analysis import no
+study, learners declare their abilities, and the store's staleness check builds nothing."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from interrobot import studies
+from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.cli import build_parser, main
+from interrobot.engine.inits import INITS
+from interrobot.engine.runs import run
+from interrobot.engine.spec import RunSpec
+from interrobot.engine.store import Store
+from interrobot.exceptions import MissingAbilityError
+from interrobot.learners import ISSGPR, LWPR
+from interrobot.learners.base import Ability, abilities_of, require
+from interrobot.registry import plugin_modules
+
+from .small_transfer import SMALL
+
+TOY_STUDY = '''
+"""A toy study: one initialisation, one experiment, one command."""
+import argparse
+
+from interrobot.analysis.experiment import EXPERIMENTS, Experiment
+from interrobot.engine.inits import INITS, Initialisation, Prepared
+
+INITS.add("toy-study-init", Initialisation(lambda store, spec, l: Prepared(l), "toy init"))
+EXPERIMENTS.add("T-study", Experiment(name="T-study", title="toy", pairs=(("youbot", "planar2"),),
+                                      stars=("1",), inits=("scratch", "toy-study-init"),
+                                      latent_dims=(2,), in_default=False))
+
+
+def _run(args):
+    print("toy study command ran")
+    return 0
+
+
+class _Command:
+    @staticmethod
+    def add_parser(sub):
+        p = sub.add_parser("toy-study", help="a toy study's command")
+        p.set_defaults(func=_run)
+        return p
+
+
+COMMANDS = (_Command,)
+'''
+
+
+@pytest.fixture
+def toy_study(tmp_path, monkeypatch):
+    """A study folder outside the package, put on ``interrobot.studies``' search path."""
+    folder = tmp_path / "toy_study"
+    folder.mkdir()
+    (folder / "__init__.py").write_text(textwrap.dedent(TOY_STUDY))
+    monkeypatch.setattr(studies, "__path__", [*studies.__path__, str(tmp_path)])
+    yield "interrobot.studies.toy_study"
+    for name, registry in (("toy-study-init", INITS), ("T-study", EXPERIMENTS)):
+        registry.remove(name)
+    sys.modules.pop("interrobot.studies.toy_study", None)
+
+
+def test_a_study_registers_its_entries_and_commands_through_the_loader(toy_study, capsys):
+    assert toy_study in studies.load()
+    assert toy_study in plugin_modules()  # worker processes import it too
+    assert "toy-study-init" in INITS and "T-study" in EXPERIMENTS
+    assert main(["toy-study"]) == 0
+    assert "toy study command ran" in capsys.readouterr().out
+    specs = EXPERIMENTS.get("T-study").runs((0,), n_trials=5)
+    assert {s.init for s in specs} == {"scratch", "toy-study-init"}
+
+
+def test_the_engine_the_analysis_and_the_commands_import_no_study():
+    """Only the loader brings studies in: importing the core registers none of their names."""
+    code = (
+        "import sys\n"
+        "import interrobot.engine.runner, interrobot.analysis.report, interrobot.commands._common\n"
+        "print(sorted(m for m in sys.modules if m.startswith('interrobot.studies')))\n"
+        "from interrobot.analysis.experiment import EXPERIMENTS\n"
+        "print(EXPERIMENTS.names())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:2] == ["[]", "[]"]
+
+
+def test_every_study_folder_is_loaded():
+    names = studies.load()
+    assert {n.rsplit(".", 1)[1] for n in names} >= {"paper", "transfer_methods",
+                                                    "learner_selection"}  # fmt: skip
+    parser_help = build_parser().format_help()
+    for command in ("select-transfer", "gp-pretraining", "learner-calibration"):
+        assert command in parser_help
+
+
+def test_learners_declare_their_abilities_and_nothing_is_guessed():
+    assert Ability.DISCOUNT in abilities_of(LWPR()) and Ability.CONFIDENCE in abilities_of(LWPR())
+    assert Ability.DISCOUNT not in abilities_of(ISSGPR())
+
+    class Duck:  # has a discount method but declares nothing: it is not used
+        def discount(self, f):
+            raise AssertionError("called")
+
+    assert abilities_of(Duck()) == frozenset()
+    with pytest.raises(MissingAbilityError, match=r"the test needs a learner with 'discount'; "
+                       r"Duck has none"):  # fmt: skip
+        require(Duck(), Ability.DISCOUNT, "the test")
+
+
+def test_an_initialisation_needing_an_ability_refuses_the_learner_before_any_work(tmp_path):
+    """A prior weaker than 1 needs ``discount``; I-SSGPR lacks it, and the preset declares no
+    fallback: one line naming both, and nothing computed (no babbling, no source run)."""
+    store = Store(tmp_path / "store")
+    spec = RunSpec(init="transfer-pa-s0.3", learner="issgpr", **SMALL)
+    with pytest.raises(MissingAbilityError, match=r"initialisation 'transfer-pa-s0.3' needs a "
+                       r"learner with 'discount'; ISSGPR has"):  # fmt: skip
+        run(store, spec)
+    assert not (tmp_path / "store").exists() or not any((tmp_path / "store").rglob("*.*"))
+
+
+def test_the_declared_fallback_subsamples_for_a_learner_without_discount():
+    settings = INITS.get("transfer-ridge-s0.3").settings()
+    assert settings.strength_fallback == "subsample" and settings.required_abilities() == ()
+    assert INITS.get("transfer-pa-s0.3").settings().required_abilities() == (Ability.DISCOUNT,)
+
+
+def test_the_staleness_check_builds_no_robot_and_no_trajectory(tmp_path, monkeypatch):
+    from interrobot.engine import store as store_module
+
+    store = Store(tmp_path / "store")
+    spec = RunSpec(target="planar2", star="1", init="scratch", n_trials=5, planar=True)
+    run(store, spec)
+
+    def forbidden(*a, **kw):
+        raise AssertionError("the staleness check built a robot or a trajectory")
+
+    monkeypatch.setattr(store_module, "load_robot", forbidden)
+    monkeypatch.setattr(store_module, "star_trajectory", forbidden)
+    assert Store(tmp_path / "store").has(spec)
