@@ -106,7 +106,8 @@ EDITS = {
     ),
     "params w_gen=5.0": (
         dict(meta_json=_meta(lambda m: m["params"].update(w_gen=5.0))),
-        "meta_json: params: w_gen must be in (0, 1); got 5.0",
+        "meta_json: params: The 'w_gen' parameter of LWPR must be a float in the range (0.0, 1.0)."
+        " Got 5.0 instead.",
     ),
     "params unknown name": (
         dict(meta_json=_meta(lambda m: m["params"].update(speed=1))),
@@ -114,7 +115,8 @@ EDITS = {
     ),
     "fprm w_gen=5.0": (
         dict(fprm=lambda f: np.r_[5.0, f[1:]]),
-        "fprm: w_gen must be in (0, 1); got 5.0",
+        "fprm: The 'w_gen' parameter of LWPR must be a float in the range (0.0, 1.0). Got 5.0 "
+        "instead.",
     ),
     "fprm kernel=7": (
         dict(fprm=lambda f: np.where(np.arange(len(f)) == K.F_KERNEL, 7.0, f)),
@@ -269,7 +271,9 @@ def test_lwpr_save_refuses_invalid_params_and_writes_nothing(tmp_path, lwpr_mode
     model.set_params(w_gen=5.0)
     with pytest.raises(InvalidParameterError) as exc:
         model.save(tmp_path / "b.npz")
-    assert _one_line(exc) == "w_gen must be in (0, 1); got 5.0"
+    assert _one_line(exc) == (
+        "The 'w_gen' parameter of LWPR must be a float in the range (0.0, 1.0). Got 5.0 instead."
+    )
     assert _listing(tmp_path) == []
 
 

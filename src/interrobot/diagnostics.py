@@ -4,7 +4,7 @@ Issue 15 asks *why* transfer stops helping after the first trials. Two views:
 
 - :func:`heldout_group_nmse`: a map's normalised MSE on held-out correspondences, averaged within
   each variable group of x = (q, q̇, q̈, τ). The held-out rows are the last sixth of each babbling
-  session (two of its twelve lines), the split ``experiments.runs._heldout_error`` uses.
+  session (two of its twelve lines), the split ``engine.runs._heldout_error`` uses.
 - :func:`learner_summary` / :func:`compare_learners`: receptive-field counts and the per-RF
   sample counts of an LWPR, e.g. a transfer-initialised learner against scratch's at the same
   trial.

@@ -283,7 +283,8 @@ def babble(
 
 
 def pretrain(learner, X: np.ndarray, y: np.ndarray):
-    """Initialise a learner offline: one pass over the samples, in order (PROTOCOL section 5)."""
+    """Initialise a learner offline: one pass over the samples, in order (docs/protocol.md,
+    "Learning")."""
     if len(X) == 0:
         raise NotFittedError("no samples to initialise the learner with")
     learner.partial_fit(X, y)

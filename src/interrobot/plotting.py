@@ -148,7 +148,7 @@ def plot_time_to_accuracy(
 
     levels: (L,) levels c, multiples of the scratch plateau (from the PID-only level down to 1).
     curves: label -> robot time [s], shape (L,) or (n_seeds, L) (see
-        ``experiments.metrics.time_to_accuracy``); inf where a level was never reached. With
+        ``analysis.metrics.time_to_accuracy``); inf where a level was never reached. With
         several seeds the line is the median and the band spans the min and max over seeds;
         a level that a seed never reached is left out of the line (median inf) or the band.
     marks: Levels drawn as dotted vertical lines (the reported ones).

@@ -3,7 +3,7 @@
 Verdicts: "reproduced" (the rule holds), "partly" (the direction holds, the size does not; a
 saving counts only if its mean exceeds its spread over seeds), "not reproduced". A claim whose
 cells the grid did not run is left out. Each experiment's own claims live beside its
-registration (:mod:`interrobot.experiments.suite`).
+registration, in its study (:mod:`interrobot.studies`).
 """
 
 from __future__ import annotations

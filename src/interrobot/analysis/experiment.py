@@ -100,6 +100,14 @@ class Experiment:
                         specs += self._init_runs(init, seeds, source, common)
         return list(dict.fromkeys(specs))  # the same scratch run may come from two pairs
 
+    def targets(self) -> list[str]:
+        """The targets of its pairs, in order, each once."""
+        return list(dict.fromkeys(t for _, t in self.pairs))
+
+    def source_of(self, target: str) -> str:
+        """The source robot that transfers to ``target`` in this experiment (its first pair)."""
+        return next(s for s, t in self.pairs if t == target)
+
     def own_groups(self, groups: dict, learner: str | None = None) -> dict:
         """The cells of ``groups`` whose learner the experiment reads: its own ``learners``, else
         the call's ``learner`` (None: every cell, as before learners were declared)."""

@@ -6,18 +6,40 @@ several (so the paper's experiments read the same cells beside E7's)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from interrobot.analysis.metrics import convergence_threshold, trials_to_converge
 from interrobot.engine.spec import BASELINE, PAPER_LEARNER
 
-Groups = dict[tuple, "Group"]
+
+class CellKey(NamedTuple):
+    """What names a cell: every run of the same key differs only by its seed."""
+
+    target: str
+    star: str
+    init: str
+    source: str | None
+    latent_dim: int | None
+    planar: bool
+    learner: str
+
+    @classmethod
+    def of(cls, spec: dict) -> CellKey:
+        """The cell of a record's ``spec`` (a record of a one-learner grid names no learner:
+        the paper's)."""
+        learner = spec.get("learner", PAPER_LEARNER)
+        return cls(spec["target"], spec["star"], spec["init"], spec["source"],
+                   spec["latent_dim"], spec["planar"], learner)  # fmt: skip
+
+
+Groups = dict[CellKey, "Group"]
 
 
 @dataclass
 class Group:
-    """The runs of one (target, star, init, source, d, planar, learner) cell over seeds."""
+    """The runs of one cell (:class:`CellKey`) over seeds."""
 
     target: str
     star: str
@@ -27,6 +49,11 @@ class Group:
     planar: bool
     learner: str
     records: list[dict]
+
+    @property
+    def key(self) -> CellKey:
+        return CellKey(self.target, self.star, self.init, self.source, self.latent_dim,
+                       self.planar, self.learner)  # fmt: skip
 
     @property
     def errors(self) -> np.ndarray:
@@ -49,9 +76,7 @@ class Group:
 def group_records(records: list[dict]) -> Groups:
     groups: Groups = {}
     for r in records:
-        s = r["spec"]
-        key = (s["target"], s["star"], s["init"], s["source"], s["latent_dim"], s["planar"],
-               s.get("learner", PAPER_LEARNER))  # fmt: skip
+        key = CellKey.of(r["spec"])
         if key not in groups:
             groups[key] = Group(*key, records=[])
         groups[key].records.append(r)
@@ -73,6 +98,9 @@ def find_group(groups: Groups, target, star, init, planar=False, source=None, d=
     """The cell of (target, star, init); ``source`` and ``d`` narrow transfer cells and
     ``learner`` the learner (None: any, the paper's first where the grid holds several).
     Returns None when the grid has no such cell."""
+    exact = groups.get(CellKey(target, star, init, source, d, planar, learner or PAPER_LEARNER))
+    if exact is not None:  # a fully named cell (or one without a source)
+        return exact
     found = None
     for g in groups.values():
         if (

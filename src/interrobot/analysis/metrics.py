@@ -1,4 +1,4 @@
-"""Trials to converge and training time, exactly as PROTOCOL.md section 4 defines them.
+"""Trials to converge and training time, exactly as docs/protocol.md, "Metrics" defines them.
 
 The threshold θ of a (robot, star) pair is ``factor`` × the median tracking error of the last
 ``last`` trials of learning from scratch; the same θ judges every initialisation. A run converges

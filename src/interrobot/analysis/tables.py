@@ -39,15 +39,16 @@ def targets(groups: Groups, experiment: Experiment) -> list[str]:
     ]
 
 
-def cell(groups: Groups, experiment: Experiment, target: str, star: str, init: str):
+def cell(groups: Groups, experiment: Experiment, target: str, star: str, init: str,
+         learner: str | None = None):  # fmt: skip
     """The experiment's own cell of (target, star, init): its source and first latent dimension,
     not those of another experiment that shares the grid (E1 and E2 both transfer to the
-    youbot)."""
+    youbot); ``learner`` as :func:`find_group` reads it."""
     if not INITS.get(init).needs_source:
-        return find_group(groups, target, star, init, experiment.planar)
-    source = next(s for s, t in experiment.pairs if t == target)
+        return find_group(groups, target, star, init, experiment.planar, learner=learner)
     return find_group(
-        groups, target, star, init, experiment.planar, source, experiment.latent_dims[0]
+        groups, target, star, init, experiment.planar, experiment.source_of(target),
+        experiment.latent_dims[0], learner=learner,
     )
 
 

@@ -34,7 +34,7 @@ from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
 from interrobot.learners.base import Ability, norm_in_for
 from interrobot.storage import json_types, save_npz_atomic
-from interrobot.validation import StrOptions, validate_params
+from interrobot.validation import Interval, Real, StrOptions, validate_params
 
 __all__ = ["LWPR", "load"]
 
@@ -127,7 +127,26 @@ class LWPR(RegressorMixin, BaseEstimator):
             Ability.RECEPTIVE_FIELDS,
         }
     )
+    # Every hyper-parameter, checked by validate_params; the arrays' shapes depend on the data
+    # (n inputs, n_out outputs) and are checked when it is known (_validated).
     _parameter_constraints: dict[str, list[Any]] = {
+        "init_D": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "init_alpha": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "w_gen": [Interval(Real, 0, 1, closed="neither")],
+        "w_prune": [Interval(Real, 0, 1, closed="right")],
+        "diag_only": ["boolean"],
+        "update_D": ["boolean"],
+        "meta": ["boolean"],
+        "meta_rate": [Interval(Real, 0, None, closed="neither")],
+        "penalty": [Interval(Real, 0, None, closed="left")],
+        "init_lambda": [Interval(Real, 0, 1, closed="right")],
+        "final_lambda": [Interval(Real, 0, 1, closed="right")],
+        "tau_lambda": [Interval(Real, 0, 1, closed="both")],
+        "init_S2": [Interval(Real, 0, None, closed="neither")],
+        "add_threshold": [Interval(Real, 0, None, closed="neither")],
+        "norm_in": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "kernel": [StrOptions(set(_KERNELS), ignore_case=True)],
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
     }
 
@@ -625,7 +644,6 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     def _initialize(self, n: int, n_out: int, y_1d: bool) -> None:
         """Validate the hyper-parameters for n inputs and n_out outputs, allocate the state."""
-        validate_params(self)
         p = _validated(self.get_params(), n, n_out)
         fprm = np.zeros(K.NFPRM)
         fprm[K.F_W_GEN] = p["w_gen"]
@@ -820,29 +838,6 @@ def load(path: str | os.PathLike) -> LWPR:
 # ------------------------------------------------------------------- validation
 
 
-def _scalar(params: dict[str, Any], name: str, lo: float, hi: float, lo_open: bool, hi_open: bool):
-    value = params[name]
-    lo_s = "(" if lo_open else "["
-    hi_s = ")" if hi_open else "]"
-    rng = f"{lo_s}{lo:g}, {hi:g}{hi_s}" if np.isfinite(hi) else f"{lo_s}{lo:g}, inf)"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name} must be a number in {rng}; got {value!r}") from None
-    ok = np.isfinite(v) or (not np.isfinite(hi) and v == np.inf and not hi_open)
-    ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        raise InvalidParameterError(f"{name} must be in {rng}; got {value!r}")
-    return v
-
-
-def _flag(params: dict[str, Any], name: str) -> bool:
-    value = params[name]
-    if not isinstance(value, bool | np.bool_ | int) or value not in (0, 1):
-        raise InvalidParameterError(f"{name} must be True or False; got {value!r}")
-    return bool(value)
-
-
 def _positive_vector(params: dict[str, Any], name: str, size: int, what: str) -> np.ndarray:
     value = params[name]
     try:
@@ -860,26 +855,20 @@ def _positive_vector(params: dict[str, Any], name: str, size: int, what: str) ->
     return np.ascontiguousarray(a)
 
 
+#: The scalar hyper-parameters and the flags (their ranges are in ``_parameter_constraints``).
+_SCALARS = ("w_gen", "w_prune", "meta_rate", "penalty", "init_lambda", "final_lambda",
+            "tau_lambda", "init_S2", "add_threshold")  # fmt: skip
+_FLAGS = ("diag_only", "update_D", "meta")
+
+
 def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
-    """Check every hyper-parameter against its valid range; arrays come back in final shape."""
-    p: dict[str, Any] = {}
-    p["w_gen"] = _scalar(params, "w_gen", 0.0, 1.0, True, True)
-    p["w_prune"] = _scalar(params, "w_prune", 0.0, 1.0, True, False)
-    p["meta_rate"] = _scalar(params, "meta_rate", 0.0, np.inf, True, True)
-    p["penalty"] = _scalar(params, "penalty", 0.0, np.inf, False, True)
-    p["init_lambda"] = _scalar(params, "init_lambda", 0.0, 1.0, True, False)
-    p["final_lambda"] = _scalar(params, "final_lambda", 0.0, 1.0, True, False)
-    p["tau_lambda"] = _scalar(params, "tau_lambda", 0.0, 1.0, False, False)
-    p["init_S2"] = _scalar(params, "init_S2", 0.0, np.inf, True, True)
-    p["add_threshold"] = _scalar(params, "add_threshold", 0.0, np.inf, True, True)
-    for name in ("diag_only", "update_D", "meta"):
-        p[name] = _flag(params, name)
-    kernel = params["kernel"]
-    if not isinstance(kernel, str) or kernel.lower() not in _KERNELS:
-        raise InvalidParameterError(
-            f"kernel must be one of {sorted(_KERNELS)} (case-insensitive); got {kernel!r}"
-        )
-    p["kernel"] = kernel.lower()
+    """Every hyper-parameter checked against ``LWPR._parameter_constraints`` (a missing one
+    is at its default), then the arrays against the data's ``n`` inputs and ``n_out`` outputs;
+    returns them converted, arrays in their final shape."""
+    validate_params(LWPR(**params))
+    p: dict[str, Any] = {k: float(params[k]) for k in _SCALARS}
+    p.update({k: bool(params[k]) for k in _FLAGS})
+    p["kernel"] = params["kernel"].lower()
     p["norm_in"] = _positive_vector(params, "norm_in", n, "one scale per input")
     p["norm_out"] = _positive_vector(params, "norm_out", n_out, "one scale per output")
 

@@ -98,7 +98,7 @@ class LatentProcrustes:
 
 
 #: A finite number >= 0 (ridges, tolerances).
-FINITE_NONNEGATIVE = Interval(Real, 0, np.finfo(float).max, closed="both")
+FINITE_NONNEGATIVE = Interval(Real, 0, None, closed="left")
 
 
 class PCAProcrustes(TransferMap):

@@ -105,3 +105,9 @@ def test_a_confidence_blend_needs_a_learner_that_gives_its_confidence():
     with pytest.raises(MissingAbilityError, match="'confidence'.*NoConf has none"):
         residual_on(prior, NoConf(), combine="confidence")
     residual_on(Linear(W=np.array([[1.0]])), Linear(), combine="confidence")  # declared: fine
+
+
+def test_the_residual_learner_declares_every_parameter():
+    from interrobot.validation import validate_params
+
+    validate_params(ResidualLearner())

@@ -8,7 +8,8 @@ import pytest
 
 from interrobot.analysis.experiment import EXPERIMENTS
 from interrobot.analysis.groups import group_records
-from interrobot.engine.inits import INITS, sources_of, transferred_samples
+from interrobot.engine.inits import INITS, source_scratch_of, sources_of, transferred_samples
+from interrobot.engine.runs import run
 from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.studies.transfer_methods.e6 import meets_goal, summary
@@ -19,7 +20,13 @@ from ...small_transfer import SMALL
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    return Store(tmp_path_factory.mktemp("inits"))
+    """A store holding the tiny case's source scratch runs (youbot's, and arm3's for the
+    multi-source method): the experience transfer maps."""
+    store = Store(tmp_path_factory.mktemp("inits"))
+    spec = RunSpec(init="transfer-ridge-multi", **SMALL)
+    for source in sources_of(spec):
+        run(store, source_scratch_of(spec, source))
+    return store
 
 
 def test_last_k_transfers_the_last_trials_of_the_source(store):

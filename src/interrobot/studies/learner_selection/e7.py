@@ -5,7 +5,7 @@ Every registered learner of the comparison (``learners``) learns youbot ↔ pinc
 from scratch, from random babbling, from the paper's transfer (PCA + PA, d = 16) and from the
 transfer method issue 15 chose (E6-select), with its
 registered default hyper-parameters. Trials to converge are judged against the same learner's
-scratch plateau (θ = 1.1 × median of its last 5 scratch trials, PROTOCOL.md section 4) and, to
+scratch plateau (θ = 1.1 × median of its last 5 scratch trials, docs/protocol.md, "Metrics") and, to
 compare learners, against LWPR's θ; the errors themselves are absolute.
 """
 
@@ -20,7 +20,6 @@ from interrobot.analysis.experiment import EXPERIMENTS, Experiment
 from interrobot.analysis.groups import (
     Group,
     convergence,
-    find_group,
     fmt_pm,
     fmt_trials,
     mean_trials,
@@ -33,6 +32,7 @@ from interrobot.analysis.metrics import (
     training_time,
     trials_to_converge,
 )
+from interrobot.analysis.tables import cell
 from interrobot.engine.inits import INITS
 from interrobot.engine.spec import PAPER_LEARNER
 from interrobot.learners import LEARNERS
@@ -41,29 +41,13 @@ from interrobot.storage import write_csv
 from interrobot.studies.transfer_methods.e6 import CHOSEN as TRANSFER_CHOSEN
 
 
-def _targets(exp: Experiment) -> list[str]:
-    return list(dict.fromkeys(t for _, t in exp.pairs))
-
-
-def _source(exp: Experiment, target: str) -> str:
-    return next(s for s, t in exp.pairs if t == target)
-
-
-def _cell(groups, exp: Experiment, learner: str, target: str, star: str, init: str):
-
-    if INITS.get(init).needs_source:
-        return find_group(groups, target, star, init, exp.planar, _source(exp, target),
-                          exp.latent_dims[0], learner=learner)  # fmt: skip
-    return find_group(groups, target, star, init, exp.planar, learner=learner)
-
-
 def _cells(groups, exp: Experiment):
     """(learner, target, star, init, group) of every cell the grid ran, in table order."""
     for learner in exp.learners:
-        for target in _targets(exp):
+        for target in exp.targets():
             for star in exp.stars:
                 for init in exp.inits:
-                    g = _cell(groups, exp, learner, target, star, init)
+                    g = cell(groups, exp, target, star, init, learner)
                     if g is not None:
                         yield learner, target, star, init, g
 
@@ -132,10 +116,10 @@ def _savings(groups, exp: Experiment) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for learner in exp.learners:
-        for target in _targets(exp):
+        for target in exp.targets():
             scratch_time = None
             for init in exp.inits:
-                cells = [_cell(groups, exp, learner, target, s, init) for s in exp.stars]
+                cells = [cell(groups, exp, target, s, init, learner) for s in exp.stars]
                 if any(c is None for c in cells):
                     continue
                 times = training_time([trials_per_seed(groups, c) for c in cells],
@@ -160,9 +144,9 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
 
     panels = [
         (t, s)
-        for t in _targets(exp)
+        for t in exp.targets()
         for s in exp.stars
-        if any(_cell(groups, exp, lr, t, s, "scratch") for lr in exp.learners)
+        if any(cell(groups, exp, t, s, "scratch", lr) for lr in exp.learners)
     ]
     if not panels:
         return None
@@ -176,7 +160,7 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
     for ax, (target, star) in zip(axes.flat, panels, strict=False):
         for i, learner in enumerate(exp.learners):
             for j, init in enumerate(exp.inits):
-                g = _cell(groups, exp, learner, target, star, init)
+                g = cell(groups, exp, target, star, init, learner)
                 if g is None:
                     continue
                 e = g.errors * 1e3
@@ -243,7 +227,7 @@ def _not_worse_than_lwpr(groups, exp: Experiment) -> list[dict]:
     for learner, target, star, init, g in _cells(groups, exp):
         if learner == PAPER_LEARNER:
             continue
-        ref = _cell(groups, exp, PAPER_LEARNER, target, star, init)
+        ref = cell(groups, exp, target, star, init, PAPER_LEARNER)
         if ref is None:
             continue
         n_cmp[learner] += 1
@@ -278,10 +262,10 @@ def _transfer_helps_first_trial(groups, exp: Experiment) -> list[dict]:
     parts, ok, n = [], True, 0
     for learner in exp.learners:
         cells = []
-        for target in _targets(exp):
+        for target in exp.targets():
             for star in exp.stars:
-                s = _cell(groups, exp, learner, target, star, "scratch")
-                t = _cell(groups, exp, learner, target, star, transfer)
+                s = cell(groups, exp, target, star, "scratch", learner)
+                t = cell(groups, exp, target, star, transfer, learner)
                 if s is None or t is None:
                     continue
                 e_s, e_t = s.errors[0, 0], t.errors[:, 0].mean()
@@ -313,8 +297,8 @@ def selection(groups, exp: Experiment) -> list[dict]:
     candidate listed first."""
     rows = []
     for learner in exp.learners:
-        cells = [(t, s, i) for t in _targets(exp) for s in exp.stars for i in exp.inits]
-        sums = [_cell(groups, exp, learner, t, s, i) for t, s, i in cells]
+        cells = [(t, s, i) for t in exp.targets() for s in exp.stars for i in exp.inits]
+        sums = [cell(groups, exp, t, s, i, learner) for t, s, i in cells]
         complete = all(g is not None for g in sums)
         score = float(np.mean([g.errors.sum(axis=1).mean() * 1e3 for g in sums])) if complete \
             else float("inf")  # fmt: skip

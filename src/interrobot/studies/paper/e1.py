@@ -42,17 +42,9 @@ def _transfer_inits(exp: Experiment) -> list[str]:
     return [i for i in exp.inits if i.startswith("transfer-")]
 
 
-def _source(exp: Experiment, target: str) -> str:
-    return next(s for s, t in exp.pairs if t == target)
-
-
-def _targets(exp: Experiment) -> list[str]:
-    return [t for _, t in exp.pairs]
-
-
 def _scratch_learns(groups, exp):
     ok, parts = True, []
-    for target in _targets(exp):
+    for target in exp.targets():
         for star in exp.stars:
             g = find_group(groups, target, star, "scratch")
             if g is None:
@@ -98,12 +90,12 @@ def _lighter_learns_faster(groups, exp):
 def _transfer_saves(groups, exp):
     out = []
     d = exp.latent_dims[0]
-    for target in _targets(exp):
+    for target in exp.targets():
         paper_t = PAPER_TABLE_II[target]["transfer"][2]
         paper_r = PAPER_TABLE_II[target]["random"][2]
         best = None
         for init in _transfer_inits(exp):
-            s = saving_per_seed(groups, target, init, exp.stars, source=_source(exp, target), d=d)
+            s = saving_per_seed(groups, target, init, exp.stars, source=exp.source_of(target), d=d)
             if s is not None and (best is None or s.mean() > best[1].mean()):
                 best = (init, s)
         if best is None:
@@ -139,8 +131,8 @@ def _trials_of(groups, exp, init) -> list[float]:
     return [
         t
         for s in exp.stars
-        for tg in _targets(exp)
-        if (g := find_group(groups, tg, s, init, source=_source(exp, tg), d=d)) is not None
+        for tg in exp.targets()
+        if (g := find_group(groups, tg, s, init, source=exp.source_of(tg), d=d)) is not None
         for t in trials_per_seed(groups, g)
     ]
 
@@ -166,11 +158,11 @@ def _linear_suffices(groups, exp):
 def _first_trial_lower(groups, exp):
     linear = exp.options["linear_vs_local"][0]
     parts, ok = [], True
-    for target in _targets(exp):
+    for target in exp.targets():
         for star in exp.stars:
             s = find_group(groups, target, star, "scratch")
             t = find_group(
-                groups, target, star, linear, source=_source(exp, target), d=exp.latent_dims[0]
+                groups, target, star, linear, source=exp.source_of(target), d=exp.latent_dims[0]
             )
             if s is None or t is None:
                 continue
@@ -193,7 +185,7 @@ def _first_trial_safer(groups, exp):
     target, star = exp.options["figure6"]
     linear = exp.options["linear_vs_local"][0]
     r = find_group(groups, target, star, "random")
-    t = find_group(groups, target, star, linear, source=_source(exp, target), d=exp.latent_dims[0])
+    t = find_group(groups, target, star, linear, source=exp.source_of(target), d=exp.latent_dims[0])
     if r is None or t is None:
         return []
     er, et = r.errors[:, 0].mean(), t.errors[:, 0].mean()
