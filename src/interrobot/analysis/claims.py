@@ -12,6 +12,7 @@ import numpy as np
 
 from interrobot.analysis.groups import Groups, find_group, trials_per_seed
 from interrobot.analysis.metrics import saving, training_time
+from interrobot.engine.spec import BASELINE
 
 
 def claim(text: str, paper: str, measured: str, verdict: str) -> dict:
@@ -26,7 +27,7 @@ def saving_per_seed(
     cells, scratch = [], []
     for star in stars:
         g = find_group(groups, target, star, init, planar, source, d)
-        s = find_group(groups, target, star, "scratch", planar)
+        s = find_group(groups, target, star, BASELINE, planar)
         if g is None or s is None:
             return None
         cells.append(g)

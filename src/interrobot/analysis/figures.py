@@ -140,7 +140,7 @@ def first_trial_figures(
 
     source = next(s for s, t in experiment.pairs if t == target)
     d = experiment.latent_dims[0]
-    inits = [i for i in experiment.inits if i != "scratch"]
+    inits = [i for i in experiment.inits if i != BASELINE]
     logs, specs = _first_trial_logs(store, groups, experiment, target, star, inits)
     paths = []
     if logs:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from interrobot.analysis.claims import claim, fmt_pct, helps, saving_per_seed
 from interrobot.analysis.experiment import Experiment
+from interrobot.engine.spec import BASELINE
 from interrobot.robots import get_spec, load_robot
 from interrobot.transfer.base import resolve_latent_dim
 
@@ -20,7 +21,7 @@ def _claims(groups, exp: Experiment) -> list[dict]:
     (source, target), = exp.pairs
     out = []
     for init in exp.inits:
-        if init == "scratch":
+        if init == BASELINE:
             continue
         s = saving_per_seed(groups, target, init, exp.stars, source=source)
         if s is None:
@@ -62,7 +63,7 @@ def card_experiment(
         title=f"{source} -> {spec.name}: scratch, random and transfer on the card's stars, d = {d}",
         pairs=((source, target),),
         stars=tuple(stars),
-        inits=("scratch", "random", *(f"transfer-{m}" for m in maps)),
+        inits=(BASELINE, "random", *(f"transfer-{m}" for m in maps)),
         latent_dims=(d,),
         claim="does the paper's transfer save training time on your own arm?",
         claims=_claims,

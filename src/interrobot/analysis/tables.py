@@ -24,6 +24,7 @@ from interrobot.analysis.metrics import (
     training_time,
 )
 from interrobot.engine.inits import INITS
+from interrobot.engine.spec import BASELINE
 
 
 def label(init: str) -> str:
@@ -35,7 +36,7 @@ def targets(groups: Groups, experiment: Experiment) -> list[str]:
     return [
         t
         for t in dict.fromkeys(t for _, t in experiment.pairs)
-        if all(find_group(groups, t, s, "scratch", experiment.planar) for s in experiment.stars)
+        if all(find_group(groups, t, s, BASELINE, experiment.planar) for s in experiment.stars)
     ]
 
 
@@ -78,7 +79,7 @@ def table_ii(groups: Groups, experiment: Experiment) -> tuple[list[dict], str]:
             times = cell_times(groups, cells)
             if not INITS.get(init).seeded:
                 scratch_time = times.mean()
-            sav = None if init == "scratch" else saving(times, scratch_time)
+            sav = None if init == BASELINE else saving(times, scratch_time)
             row = _table_ii_row(groups, experiment, target, init, cells, times, sav)
             rows.append(row)
             md.append(_table_ii_line(row, experiment, times, sav))

@@ -28,7 +28,7 @@ from interrobot.arguments import (  # noqa: E402, F401
 )
 from interrobot.engine.interrupts import parse_dask_address
 from interrobot.engine.runs import compile_learner_kernels, run
-from interrobot.engine.spec import BASELINE
+from interrobot.engine.spec import BASELINE, PAPER_LEARNER
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
 from interrobot.learners import LEARNERS
@@ -133,14 +133,13 @@ def add_star(p: argparse.ArgumentParser) -> None:
 
 
 def add_learning(p: argparse.ArgumentParser) -> None:
-
     p.add_argument(
         "--trials", type=trials_type, default=30, help="online trials, 5-10000 (default 30)"
     )
     p.add_argument(
         "--learner",
         type=learner_type,
-        default="lwpr",
+        default=PAPER_LEARNER,
         metavar="NAME[:param=value,...]",
         help="; ".join(f"{n}: {LEARNERS.get(n).description}" for n in LEARNERS.names())
         + ". NAME:param=value,... changes default settings (e.g. lgp:w_gen=0.7)",
@@ -193,7 +192,6 @@ def add_seed_out(p: argparse.ArgumentParser, default_out: str) -> None:
 
 
 def check_trials(args: argparse.Namespace) -> None:
-
     if not LAST_TRIALS <= args.trials <= 10_000:
         raise InvalidParameterError(
             f"--trials must be in [{LAST_TRIALS}, 10000], got {args.trials}: the convergence "

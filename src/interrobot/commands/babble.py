@@ -28,7 +28,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     get_spec(args.robot)
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")

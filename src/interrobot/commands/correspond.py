@@ -30,7 +30,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     get_spec(args.source), get_spec(args.target)  # both names checked before any simulation
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")

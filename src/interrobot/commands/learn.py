@@ -15,11 +15,10 @@ from interrobot.commands._common import (
     learn_and_report,
 )
 from interrobot.engine.inits import INITS
-from interrobot.engine.spec import RunSpec
+from interrobot.engine.spec import BASELINE, RunSpec
 
 
 def add_parser(sub) -> None:
-
     own = [n for n in INITS.names() if not INITS.get(n).needs_source]
     p = sub.add_parser(
         "learn",
@@ -40,7 +39,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--init",
         choices=own,
-        default="scratch",
+        default=BASELINE,
         help="; ".join(f"{n}: {INITS.get(n).description}" for n in own),
     )
     add_learning(p)
@@ -51,7 +50,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     check_trials(args)
     spec = RunSpec(
         target=args.robot,

@@ -28,7 +28,6 @@ from interrobot.exceptions import InvalidParameterError
 
 
 def add_parser(sub) -> None:
-
     names = experiment_names()
     default = " ".join(e.name for e in get_experiments(None))
     p = sub.add_parser(
@@ -91,7 +90,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     check_trials(args)
     if args.target is not None:
 

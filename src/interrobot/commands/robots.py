@@ -33,7 +33,6 @@ def _star_text(spec) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-
     rows = []
     for name in robot_names():
         spec = get_spec(name)

@@ -34,7 +34,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     robot = load_robot(args.robot)
     prepare_out(args.out)
     traj = star_trajectory(robot, args.robot, args.star)

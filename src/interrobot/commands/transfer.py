@@ -26,7 +26,6 @@ from interrobot.transfer.base import resolve_latent_dim
 
 
 def add_parser(sub) -> None:
-
     p = sub.add_parser(
         "transfer",
         help="learn a target robot's star initialised with a source robot's mapped experience",
@@ -68,7 +67,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
     check_trials(args)
     spec = RunSpec(
         target=args.target,
@@ -95,7 +93,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_latent_dim(spec) -> None:
-
     get_spec(spec.source)
     resolve_latent_dim(
         spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof

@@ -56,7 +56,7 @@ class RunSpec:
     n_trials: int = 30
     n_source_trials: int = 15
     planar: bool = False
-    learner: str = "lwpr"
+    learner: str = PAPER_LEARNER
     options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:

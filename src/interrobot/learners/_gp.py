@@ -287,7 +287,6 @@ class KernelEstimatorMixin:
              "noise_var", "n_samples_seen")  # fmt: skip
 
     def _save_npz(self, path, arrays: dict[str, np.ndarray], **extra: Any) -> None:
-
         meta = dict(
             format=self._file_format,
             version=self._file_version,

@@ -128,7 +128,6 @@ def load_card(path: str | os.PathLike) -> RobotSpec:
 
 
 def _parse(path: str, raw: bytes) -> RobotSpec:
-
     where = f"robot card {path!r}"
     try:
         card = tomllib.loads(raw.decode("utf-8"))
@@ -271,7 +270,6 @@ def _pid(table, n: int, where: str) -> PIDGains:
 
 
 def _stars(table, where: str) -> dict[str, StarSpec]:
-
     _check_type(table, dict, "stars", where)
     out = {}
     for key, s in table.items():

@@ -295,7 +295,6 @@ class Robot:
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
-
         m = self.model
         if torque_limits is None:
             limits = torque_limits_from_model(m, self.name, self.convert_actuators)

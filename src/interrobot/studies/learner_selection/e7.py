@@ -105,7 +105,6 @@ def _row(groups, exp: Experiment, learner, target, star, init, g: Group) -> dict
 
 
 def _label(init: str) -> str:
-
     return INITS.get(init).label
 
 

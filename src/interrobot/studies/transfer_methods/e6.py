@@ -211,7 +211,6 @@ def diagnosis(ctx, exp: Experiment) -> tuple[list[dict], list[str]]:
 
 
 def report(ctx, exp: Experiment):
-
     rows, md = table(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_methods.csv"), rows)
     figs = figures(ctx.groups, exp, ctx.out)

@@ -67,7 +67,6 @@ def trial_table(groups, exp: Experiment) -> tuple[list[dict], list[str]]:
 
 
 def report(ctx, exp: Experiment):
-
     rows, md = trial_table(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_trials.csv"), rows)
     lines = [
