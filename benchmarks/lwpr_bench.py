@@ -3,7 +3,7 @@
 Run:  .venv/bin/python benchmarks/lwpr_bench.py [--quick] [--repeats N] [--only NAME]
 Cold numba cache (compile times):  NUMBA_CACHE_DIR=$(mktemp -d) ... --only first-call
 Side by side with the reference C library (built outside the project, docs/lwpr.md "Speed"):
-      ... --only cross --reference /work/ref-lwpr/lwpr_reference_driver
+      ... --only cross --reference REF_DIR/lwpr_reference_driver
 
 Prints one block per benchmark; the numbers in docs/lwpr.md come from this script. Timings on a
 shared 2-core machine vary (up to 2x between identical runs), so each measurement is repeated and
