@@ -10,12 +10,12 @@ from __future__ import annotations
 import os
 import signal
 
-from interrobot.experiments import runner
+from interrobot.engine import runner
 
 _EXECUTE = runner._execute  # the real one (imported before a test replaces it)
 
 
-def execute(root: str, task, cards: tuple = ()) -> list[tuple]:
+def execute(root: str, task, cards: tuple = (), plugins: tuple = ()) -> list[tuple]:
     folder = os.environ["INTERROBOT_TEST_KILLS"]
     most = int(os.environ["INTERROBOT_TEST_MAX_KILLS"])
     if task[0] == "run":
@@ -26,4 +26,4 @@ def execute(root: str, task, cards: tuple = ()) -> list[tuple]:
                 continue
             os.close(fd)
             os.kill(os.getpid(), signal.SIGKILL)
-    return _EXECUTE(root, task, cards)
+    return _EXECUTE(root, task, cards, plugins)

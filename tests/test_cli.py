@@ -117,7 +117,6 @@ def test_kernel_warm_up_notice_needs_a_compile(capsys, monkeypatch):
     (issue 23: it fired under load with a warm cache)."""
     import numba
 
-    from interrobot import learning
     from interrobot.commands import _common
 
     def compiles(names, robot="youbot"):
@@ -128,7 +127,7 @@ def test_kernel_warm_up_notice_needs_a_compile(capsys, monkeypatch):
         fresh(1)
         fresh(1.0)
 
-    monkeypatch.setattr(learning, "compile_learner_kernels", compiles)
+    monkeypatch.setattr(_common, "compile_learner_kernels", compiles)
     monkeypatch.setattr(_common, "_WARMED", set())
     monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 0.0)
     _common.warm_up_learners(["lwpr"])

@@ -15,10 +15,10 @@ import warnings
 import numpy as np
 import pytest
 
+from interrobot.engine import runner
+from interrobot.engine.runner import run_grid
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import InterrobotError, InvalidInputError, NotFittedError
-from interrobot.experiments import runner
-from interrobot.experiments.runner import run_grid
-from interrobot.experiments.runs import RunSpec
 from interrobot.learners.lgp import LocalGPR
 from interrobot.learners.lwpr import LWPR
 from interrobot.learners.rff import ISSGPR

@@ -4,7 +4,7 @@ Issue 15 asks *why* transfer stops helping after the first trials. Two views:
 
 - :func:`heldout_group_nmse`: a map's normalised MSE on held-out correspondences, averaged within
   each variable group of x = (q, q̇, q̈, τ). The held-out rows are the last sixth of each babbling
-  session (two of its twelve lines), the split ``experiments.runs._heldout_error`` uses.
+  session (two of its twelve lines), the split ``engine.runs._heldout_error`` uses.
 - :func:`learner_summary` / :func:`compare_learners`: receptive-field counts and the per-RF
   sample counts of an LWPR, e.g. a transfer-initialised learner against scratch's at the same
   trial.
@@ -16,6 +16,8 @@ import numpy as np
 from sklearn.base import clone
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
+from interrobot.learners.base import Ability, require
+from interrobot.transfer import normalised_mse
 
 #: Variable groups of a transfer-domain row x = (q, q̇, q̈, τ), n columns each.
 GROUPS = ("q", "qd", "qdd", "tau")
@@ -41,7 +43,6 @@ def group_nmse(X_true: np.ndarray, X_pred: np.ndarray) -> dict[str, float]:
     Per column: mean squared error / variance of the true column (1 for a constant column, as
     :func:`interrobot.transfer.normalised_mse`); then the mean over the group's n columns.
     """
-    from interrobot.transfer import normalised_mse
 
     X_true = np.asarray(X_true, dtype=float)
     X_pred = np.asarray(X_pred, dtype=float)
@@ -75,7 +76,6 @@ def heldout_group_nmse(
     m = clone(fmap).fit(X_source[~test], X_target[~test])
     pred = m.transform(X_source[test])
     out = group_nmse(X_target[test], pred)
-    from interrobot.transfer import normalised_mse
 
     out["all"] = float(np.mean(normalised_mse(X_target[test], pred)))
     return out
@@ -90,10 +90,7 @@ def learner_summary(learner) -> dict:
         and ``rf_sum_w`` (its activation-weighted count), each summarised as ``median``,
         ``q10``, ``q90``, ``total`` in lists over outputs.
     """
-    if not hasattr(learner, "receptive_fields"):
-        raise InvalidParameterError(
-            f"learner_summary needs an LWPR (receptive_fields), got {type(learner).__name__}"
-        )
+    require(learner, Ability.RECEPTIVE_FIELDS, "learner_summary")
     n_out = int(learner.n_outputs_)
     n_rf = [int(v) for v in learner.n_receptive_fields_]
     out: dict = {"n_data": int(learner.n_data_), "n_rf": n_rf}

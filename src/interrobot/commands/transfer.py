@@ -17,12 +17,16 @@ from interrobot.commands._common import (
     latent_dim_type,
     learn_and_report,
 )
+from interrobot.engine.inits import INITS, transferred_samples
+from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import InvalidParameterError
+from interrobot.plotting import plot_transferred_joints
+from interrobot.robots import get_spec, load_robot
+from interrobot.transfer import MAPS
+from interrobot.transfer.base import resolve_latent_dim
 
 
 def add_parser(sub) -> None:
-    from interrobot.transfer import MAPS
-
     p = sub.add_parser(
         "transfer",
         help="learn a target robot's star initialised with a source robot's mapped experience",
@@ -43,7 +47,6 @@ def add_parser(sub) -> None:
         default=None,  # "pa"; None tells an explicit --map from the default (--method conflicts)
         help="; ".join(f"{n}: {MAPS.get(n).description}" for n in MAPS.names()) + " (default: pa)",
     )
-    from interrobot.experiments.inits import INITS
 
     methods = [n for n in INITS.names() if INITS.get(n).transfer and not INITS.get(n).diagnostic]
     p.add_argument(
@@ -65,8 +68,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.experiments.runs import RunSpec
-
     check_trials(args)
     if args.method is not None and args.map is not None:
         raise InvalidParameterError(
@@ -97,9 +98,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_latent_dim(spec) -> None:
-    from interrobot.robots import get_spec, load_robot
-    from interrobot.transfer.base import resolve_latent_dim
-
     get_spec(spec.source)
     resolve_latent_dim(
         spec.latent_dim, 4 * load_robot(spec.source).n_dof, 4 * load_robot(spec.target).n_dof
@@ -108,8 +106,6 @@ def _check_latent_dim(spec) -> None:
 
 def _map_outputs(args, spec, store) -> dict:
     """transferred_joints.png (Fig. 6b), and the map's statistics for config.json."""
-    from interrobot.experiments.inits import INITS, transferred_samples
-    from interrobot.plotting import plot_transferred_joints
 
     X_hat, _, stats = transferred_samples(store, spec)
     n = X_hat.shape[1] // 3

@@ -12,32 +12,81 @@ import os
 import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from interrobot.exceptions import InvalidParameterError
+from interrobot.exceptions import InvalidParameterError, MissingAbilityError
 from interrobot.registry import Registry
+from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
 from interrobot.storage import atomic_path
 from interrobot.trajectories import JointTrajectory
 from interrobot.validation import validate_params
 
 
+class Ability(StrEnum):
+    """What a learner can do beyond the contract every learner follows (:class:`Learner`).
+
+    A learner class declares its abilities in ``abilities`` (a class attribute); the control
+    loop, the initialisations and the analysis use only what is declared
+    (:func:`abilities_of`), and one that needs an ability the learner lacks fails in one line
+    (:func:`require`).
+    """
+
+    #: ``predict_one(x) -> (n_out,)``: one sample, the control loop's hot path.
+    PREDICT_ONE = "predict_one"
+    #: ``update_one(x, y)``: learn one sample.
+    UPDATE_ONE = "update_one"
+    #: ``update_predict_one(x, y, x_next) -> (n_out,)``: learn one sample, predict the next.
+    UPDATE_PREDICT_ONE = "update_predict_one"
+    #: ``save(path)`` and a classmethod ``load(path)`` in the learner's own file format.
+    SAVE = "save"
+    #: ``discount(factor)``: scale the accumulated statistics (a prior's strength).
+    DISCOUNT = "discount"
+    #: ``predict(X, return_conf=True) -> (y, sd)``: predictive standard deviation (LWPR).
+    CONFIDENCE = "confidence"
+    #: ``predict(X, return_std=True) -> (y, sd)``: GP predictive standard deviation.
+    PREDICTIVE_STD = "predictive_std"
+    #: ``receptive_fields(output)`` and ``n_receptive_fields_``: local models to inspect.
+    RECEPTIVE_FIELDS = "receptive_fields"
+
+
 @runtime_checkable
 class Learner(Protocol):
-    """The learner contract (scikit-learn's, plus optional fast single-sample paths).
+    """The learner contract: scikit-learn's estimator (``partial_fit``, ``predict``,
+    ``get_params``), plus the :class:`Ability` set it declares.
 
-    Inputs are rows x = (q, q̇, q̈) of 3·DoF columns, outputs τ of DoF columns. Optional methods,
-    used when present: ``predict_one(x) -> (n_out,)`` and ``update_one(x, y)`` (the control loop's
-    hot path, one call per 10 ms period), ``save(path)`` and a classmethod ``load(path)``.
+    Inputs are rows x = (q, q̇, q̈) of 3·DoF columns, outputs τ of DoF columns.
     """
+
+    abilities: frozenset[Ability]
 
     def partial_fit(self, X: Any, y: Any) -> Any: ...
 
     def predict(self, X: Any) -> Any: ...
 
     def get_params(self, deep: bool = True) -> dict: ...
+
+
+def abilities_of(learner: Any) -> frozenset[Ability]:
+    """The abilities a learner declares (none for an estimator that declares none: nothing is
+    guessed from its methods)."""
+    declared = getattr(type(learner), "abilities", frozenset())
+    return frozenset(Ability(a) for a in declared)
+
+
+def require(learner: Any, ability: Ability, who: str) -> None:
+    """Raise :class:`MissingAbilityError` naming ``who``, the ability and the learner if the
+    learner does not declare ``ability``."""
+    have = abilities_of(learner)
+    if ability not in have:
+        listed = ", ".join(sorted(have)) or "none"
+        raise MissingAbilityError(
+            f"{who} needs a learner with {ability.value!r}; {type(learner).__name__} has "
+            f"{listed}"
+        )
 
 
 @dataclass(frozen=True)
@@ -52,6 +101,12 @@ class LearnerEntry:
     description: One line for ``--help``.
     estimator: The class the factory builds, if known: a variant's settings are then checked
         when its name is looked up (the CLI's parsing), not only when the learner is built.
+    settings: ``robot spec -> dict``: the settings the factory gives ``estimator`` for a robot
+        beyond its class defaults, except those derived from the task's data. With
+        ``estimator`` it declares the learner's settings without building a robot or a
+        trajectory (:func:`declared_settings`: the store's staleness check).
+    task_params: Settings the factory derives from the task (input and output scales): a
+        function of the run's robot and star, which its key names already.
     """
 
     factory: Callable[[RobotSpec, JointTrajectory], Learner]
@@ -59,6 +114,8 @@ class LearnerEntry:
     file_name: str = "learner.pkl"
     description: str = ""
     estimator: type | None = None
+    settings: Callable[[RobotSpec], dict] | None = None
+    task_params: tuple[str, ...] = ()
 
 
 def _variant(name: str) -> LearnerEntry | None:
@@ -88,9 +145,16 @@ def _variant(name: str) -> LearnerEntry | None:
     def factory(spec: RobotSpec, traj: JointTrajectory) -> Learner:
         return changed(entry.factory(spec, traj))
 
+    declared = None
+    if entry.settings is not None:
+
+        def declared(spec: RobotSpec) -> dict:
+            return {**entry.settings(spec), **settings}
+
     text = ", ".join(f"{k}={v}" for k, v in settings.items())
     return LearnerEntry(factory, f"{entry.label} ({text})", entry.file_name,
-                        f"{entry.description}; with {text}", entry.estimator)  # fmt: skip
+                        f"{entry.description}; with {text}", entry.estimator, declared,
+                        entry.task_params)  # fmt: skip
 
 
 def parse_variant(name: str) -> tuple[str, dict[str, Any]]:
@@ -136,10 +200,20 @@ LEARNERS: Registry[LearnerEntry] = Registry("learner", fallback=_variant)
 
 def make_learner(robot: str | RobotSpec, traj: JointTrajectory, kind: str = "lwpr") -> Learner:
     """The registered learner ``kind`` with its default settings for ``robot`` and ``traj``."""
-    from interrobot.robots import get_spec
-
     spec = get_spec(robot) if isinstance(robot, str) else robot
     return LEARNERS.get(kind).factory(spec, traj)
+
+
+def declared_settings(robot: str | RobotSpec, kind: str) -> tuple[dict, tuple[str, ...]] | None:
+    """The settings (``get_params()``) the registered learner ``kind`` has for ``robot``, except
+    the task-derived ones, and the names of those; None when the entry does not declare them
+    (no ``estimator`` or ``settings``: only building it tells)."""
+    entry = LEARNERS.get(kind)
+    if entry.estimator is None or entry.settings is None:
+        return None
+    spec = get_spec(robot) if isinstance(robot, str) else robot
+    params = {**entry.estimator().get_params(), **entry.settings(spec)}
+    return {k: v for k, v in params.items() if k not in entry.task_params}, entry.task_params
 
 
 def norm_in_for(traj: JointTrajectory) -> np.ndarray:
@@ -161,7 +235,7 @@ def norm_in_for(traj: JointTrajectory) -> np.ndarray:
 
 def save_learner(learner: Learner, path: str | os.PathLike) -> None:
     """Save with the learner's own ``save`` (a documented format), else pickle it; atomically."""
-    if hasattr(learner, "save"):
+    if Ability.SAVE in abilities_of(learner):
         learner.save(path)
         return
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -170,5 +244,6 @@ def save_learner(learner: Learner, path: str | os.PathLike) -> None:
 
 def n_receptive_fields(learner: Learner) -> list[int] | None:
     """Receptive fields per output of a local learner (LWPR), else None."""
-    n = getattr(learner, "n_receptive_fields_", None)
-    return None if n is None else [int(v) for v in np.atleast_1d(n)]
+    if Ability.RECEPTIVE_FIELDS not in abilities_of(learner):
+        return None
+    return [int(v) for v in np.atleast_1d(learner.n_receptive_fields_)]

@@ -32,8 +32,9 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.learners.base import Ability, norm_in_for
 from interrobot.storage import json_types, save_npz_atomic
-from interrobot.validation import StrOptions, validate_params
+from interrobot.validation import Interval, Real, StrOptions, validate_params
 
 __all__ = ["LWPR", "load"]
 
@@ -115,7 +116,37 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     # Declarative constraints (interrobot.validation); the other parameters are checked by
     # _validated, which also brings the array-valued ones to their final shape.
+    abilities = frozenset(
+        {
+            Ability.PREDICT_ONE,
+            Ability.UPDATE_ONE,
+            Ability.UPDATE_PREDICT_ONE,
+            Ability.SAVE,
+            Ability.DISCOUNT,
+            Ability.CONFIDENCE,
+            Ability.RECEPTIVE_FIELDS,
+        }
+    )
+    # Every hyper-parameter, checked by validate_params; the arrays' shapes depend on the data
+    # (n inputs, n_out outputs) and are checked when it is known (_validated).
     _parameter_constraints: dict[str, list[Any]] = {
+        "init_D": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "init_alpha": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "w_gen": [Interval(Real, 0, 1, closed="neither")],
+        "w_prune": [Interval(Real, 0, 1, closed="right")],
+        "diag_only": ["boolean"],
+        "update_D": ["boolean"],
+        "meta": ["boolean"],
+        "meta_rate": [Interval(Real, 0, None, closed="neither")],
+        "penalty": [Interval(Real, 0, None, closed="left")],
+        "init_lambda": [Interval(Real, 0, 1, closed="right")],
+        "final_lambda": [Interval(Real, 0, 1, closed="right")],
+        "tau_lambda": [Interval(Real, 0, 1, closed="both")],
+        "init_S2": [Interval(Real, 0, None, closed="neither")],
+        "add_threshold": [Interval(Real, 0, None, closed="neither")],
+        "norm_in": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
+        "kernel": [StrOptions(set(_KERNELS), ignore_case=True)],
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
     }
 
@@ -551,7 +582,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         valid model raises :class:`InvalidInputError` naming the file and the bad field.
         File-system errors (missing file, a folder, no permission) raise ``OSError``.
         """
-        meta, arrays = F.read(path)
+        meta, arrays = F.read(path, _validated, set(cls().get_params()))
         model = cls(**meta["params"])
         model.n_features_in_ = meta["n_features_in"]
         model.n_outputs_ = meta["n_outputs"]
@@ -617,7 +648,6 @@ class LWPR(RegressorMixin, BaseEstimator):
 
     def _initialize(self, n: int, n_out: int, y_1d: bool) -> None:
         """Validate the hyper-parameters for n inputs and n_out outputs, allocate the state."""
-        validate_params(self)
         p = _validated(self.get_params(), n, n_out)
         fprm = np.zeros(K.NFPRM)
         fprm[K.F_W_GEN] = p["w_gen"]
@@ -812,29 +842,6 @@ def load(path: str | os.PathLike) -> LWPR:
 # ------------------------------------------------------------------- validation
 
 
-def _scalar(params: dict[str, Any], name: str, lo: float, hi: float, lo_open: bool, hi_open: bool):
-    value = params[name]
-    lo_s = "(" if lo_open else "["
-    hi_s = ")" if hi_open else "]"
-    rng = f"{lo_s}{lo:g}, {hi:g}{hi_s}" if np.isfinite(hi) else f"{lo_s}{lo:g}, inf)"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name} must be a number in {rng}; got {value!r}") from None
-    ok = np.isfinite(v) or (not np.isfinite(hi) and v == np.inf and not hi_open)
-    ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        raise InvalidParameterError(f"{name} must be in {rng}; got {value!r}")
-    return v
-
-
-def _flag(params: dict[str, Any], name: str) -> bool:
-    value = params[name]
-    if not isinstance(value, bool | np.bool_ | int) or value not in (0, 1):
-        raise InvalidParameterError(f"{name} must be True or False; got {value!r}")
-    return bool(value)
-
-
 def _positive_vector(params: dict[str, Any], name: str, size: int, what: str) -> np.ndarray:
     value = params[name]
     try:
@@ -852,26 +859,20 @@ def _positive_vector(params: dict[str, Any], name: str, size: int, what: str) ->
     return np.ascontiguousarray(a)
 
 
+#: The scalar hyper-parameters and the flags (their ranges are in ``_parameter_constraints``).
+_SCALARS = ("w_gen", "w_prune", "meta_rate", "penalty", "init_lambda", "final_lambda",
+            "tau_lambda", "init_S2", "add_threshold")  # fmt: skip
+_FLAGS = ("diag_only", "update_D", "meta")
+
+
 def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
-    """Check every hyper-parameter against its valid range; arrays come back in final shape."""
-    p: dict[str, Any] = {}
-    p["w_gen"] = _scalar(params, "w_gen", 0.0, 1.0, True, True)
-    p["w_prune"] = _scalar(params, "w_prune", 0.0, 1.0, True, False)
-    p["meta_rate"] = _scalar(params, "meta_rate", 0.0, np.inf, True, True)
-    p["penalty"] = _scalar(params, "penalty", 0.0, np.inf, False, True)
-    p["init_lambda"] = _scalar(params, "init_lambda", 0.0, 1.0, True, False)
-    p["final_lambda"] = _scalar(params, "final_lambda", 0.0, 1.0, True, False)
-    p["tau_lambda"] = _scalar(params, "tau_lambda", 0.0, 1.0, False, False)
-    p["init_S2"] = _scalar(params, "init_S2", 0.0, np.inf, True, True)
-    p["add_threshold"] = _scalar(params, "add_threshold", 0.0, np.inf, True, True)
-    for name in ("diag_only", "update_D", "meta"):
-        p[name] = _flag(params, name)
-    kernel = params["kernel"]
-    if not isinstance(kernel, str) or kernel.lower() not in _KERNELS:
-        raise InvalidParameterError(
-            f"kernel must be one of {sorted(_KERNELS)} (case-insensitive); got {kernel!r}"
-        )
-    p["kernel"] = kernel.lower()
+    """Every hyper-parameter checked against ``LWPR._parameter_constraints`` (a missing one
+    is at its default), then the arrays against the data's ``n`` inputs and ``n_out`` outputs;
+    returns them converted, arrays in their final shape."""
+    validate_params(LWPR(**params))
+    p: dict[str, Any] = {k: float(params[k]) for k in _SCALARS}
+    p.update({k: bool(params[k]) for k in _FLAGS})
+    p["kernel"] = params["kernel"].lower()
     p["norm_in"] = _positive_vector(params, "norm_in", n, "one scale per input")
     p["norm_out"] = _positive_vector(params, "norm_out", n_out, "one scale per output")
 
@@ -920,8 +921,12 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     return p
 
 
+def lwpr_settings(spec) -> dict:
+    """The robot's LWPR settings beyond the class defaults: Table I's ``init_D`` and
+    ``init_alpha`` (a card's ``[lwpr]`` section)."""
+    return {"init_D": spec.lwpr_init_D, "init_alpha": spec.lwpr_init_alpha}
+
+
 def default_lwpr(spec, traj) -> LWPR:
     """LWPR with the paper's Table I settings of the robot, inputs scaled by the task's ranges."""
-    from interrobot.learners.base import norm_in_for
-
-    return LWPR(init_D=spec.lwpr_init_D, init_alpha=spec.lwpr_init_alpha, norm_in=norm_in_for(traj))
+    return LWPR(**lwpr_settings(spec), norm_in=norm_in_for(traj))
