@@ -218,8 +218,21 @@ IGNORED = [
 ]
 
 
+@pytest.fixture
+def no_work(monkeypatch):
+    """A command that should be refused must not start its grid or its run: where it would (the
+    code before these fixes), the test fails at once instead of running a whole reproduction."""
+
+    def started(*args, **kwargs):
+        raise AssertionError("the command started the work it should have refused")
+
+    monkeypatch.setattr("interrobot.commands.reproduce.run_grid", started)
+    monkeypatch.setattr("interrobot.commands._common.run_with_bar", started)
+    monkeypatch.setattr("interrobot.commands.reproduce.warm_up_learners", lambda names: None)
+
+
 @pytest.mark.parametrize("argv, message", IGNORED, ids=[" ".join(a) for a, _ in IGNORED])
-def test_ignored_options_are_refused(argv, message, capsys, tmp_path, monkeypatch):
+def test_ignored_options_are_refused(argv, message, capsys, tmp_path, monkeypatch, no_work):
     monkeypatch.chdir(tmp_path)
     _refused(argv, message, capsys, tmp_path)
 
@@ -441,7 +454,7 @@ def test_video_write_failure_is_one_line(arm_logs, tmp_path, monkeypatch, capsys
     _refused(argv, _ours(f"v.mp4: {why}"), capsys, tmp_path)
 
 
-def test_store_whose_runs_is_a_file_fails_before_the_work(tmp_path, capsys, monkeypatch):
+def test_store_whose_runs_is_a_file_fails_before_the_work(tmp_path, capsys, monkeypatch, no_work):
     monkeypatch.chdir(tmp_path)
     os.makedirs("out/store")
     for sub in ("runs", "cache", "logs"):
@@ -458,8 +471,8 @@ def test_store_whose_runs_is_a_file_fails_before_the_work(tmp_path, capsys, monk
 
 
 @pytest.mark.parametrize("n", ["257", "1000", "4096"])
-def test_dask_local_workers_capped_like_workers(n, capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_dask_local_workers_capped_like_workers(n, capsys, tmp_path, monkeypatch, no_work):
+    monkeypatch.chdir(tmp_path)  # no_work: before the cap, this started a cluster of N workers
     _refused(["reproduce", "--dask", f"local:{n}"], _usage("reproduce", (
         f"argument --dask: Dask address 'local:{n}': N in 'local:N' must be in [1, 256] worker "
         f"processes; got {n}")), capsys, tmp_path)
