@@ -165,8 +165,7 @@ def _predict(
     x, xlim, inv_scale, y_mean, y_scale, sf2, sn2, n_pred, C, cnt, U, R, alpha, nm, want_var,
     u, d2s, sel, tmp, out, var_out,
 ):  # pragma: no cover - compiled
-    """Blended prediction at one raw x into out (and var_out). Returns 1 on non-finite x or
-    one beyond xlim."""
+    """Blended prediction at one raw x into out (and var_out); 1 if x is not within xlim."""
     if not _gp.all_within(x, xlim):
         return 1
     n_in = x.shape[0]
