@@ -19,7 +19,7 @@ from interrobot.engine.store import Store
 from interrobot.exceptions import MissingAbilityError
 from interrobot.learners import ISSGPR, LWPR
 from interrobot.learners.base import Ability, abilities_of, require
-from interrobot.registry import plugin_modules
+from interrobot.registry import plugin_modules, remove_plugin_module
 
 from .small_transfer import SMALL
 
@@ -64,6 +64,7 @@ def toy_study(tmp_path, monkeypatch):
     for name, registry in (("toy-study-init", INITS), ("T-study", EXPERIMENTS)):
         registry.remove(name)
     sys.modules.pop("interrobot.studies.toy_study", None)
+    remove_plugin_module("interrobot.studies.toy_study")  # later grids' workers need it not
 
 
 def test_a_study_registers_its_entries_and_commands_through_the_loader(toy_study, capsys):

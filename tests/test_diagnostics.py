@@ -64,5 +64,6 @@ def test_learner_summary_counts_rfs_and_samples():
     cmp = compare_learners({"small": small, "big": big})
     assert cmp["small"]["rf_ratio"] == 1.0
     assert cmp["big"]["rf_n_data_ratio"] > 1.5  # five times the data, similar RF count
-    with pytest.raises(InvalidParameterError, match="LWPR"):
+    with pytest.raises(InvalidParameterError, match="learner_summary needs a learner with "
+                       "'receptive_fields'; object has none"):  # fmt: skip
         learner_summary(object())

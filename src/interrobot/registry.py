@@ -103,6 +103,12 @@ def add_plugin_module(name: str) -> None:
         _PLUGIN_MODULES.append(name)
 
 
+def remove_plugin_module(name: str) -> None:
+    """Forget ``name`` (a test's toy study, removed again)."""
+    if name in _PLUGIN_MODULES:
+        _PLUGIN_MODULES.remove(name)
+
+
 def plugin_modules() -> tuple[str, ...]:
     """The modules recorded by :func:`add_plugin_module`, in order."""
     return tuple(_PLUGIN_MODULES)
