@@ -10,8 +10,8 @@ from interrobot.analysis.groups import group_records
 from interrobot.analysis.report import judge_claims
 from interrobot.analysis.tables import table_ii
 
-from .records import curve as _curve
-from .records import record as _record
+from ...records import curve as _curve
+from ...records import record as _record
 
 
 def _records(transfer_at, random_at=(20, 20)):
