@@ -42,6 +42,12 @@ class VelocityLimitWarning(UserWarning):
     """A desired trajectory asks a joint for more speed than its limit."""
 
 
+class HealthWarning(UserWarning):
+    """A learning run shows a sign that it cannot learn (``interrobot.health``): feed-forward
+    ≈ 0 for a whole trial, queries far from all training data, time at the torque limit, a
+    transfer map worse than the mean."""
+
+
 class SimulationDivergedError(InterrobotError):
     """The physics became non-finite or MuJoCo raised a warning during a step."""
 

@@ -100,6 +100,7 @@ class LearningResult:
     experience: All measured samples of every trial, X = (q, q̇, q̈) and τ (the data a source
         robot shares with others in knowledge transfer).
     first_log, last_log: Trial logs of the first and the last trial.
+    ff_peaks: Largest |τ_ff| / torque limit of each trial (:func:`interrobot.health.feedforward_peak`).
     """
 
     records: list[TrialRecord]
@@ -108,6 +109,7 @@ class LearningResult:
     first_log: TrialLog | None = None
     last_log: TrialLog | None = None
     config: dict = field(default_factory=dict)
+    ff_peaks: list[float] = field(default_factory=list)
 
     @property
     def errors(self) -> np.ndarray:
@@ -139,7 +141,10 @@ def learn_online(
         raise InvalidParameterError(f"n_trials must be >= 1, got {n_trials}")
     check_speed(robot, traj, what=f"{robot.name} trajectory", strict=strict_speed)
     ff = LearnerFeedForward(learner)
+    from interrobot.health import feedforward_peak
+
     records: list[TrialRecord] = []
+    peaks: list[float] = []
     xs, ys = [], []
     first = last = None
     for trial in range(1, n_trials + 1):
@@ -147,6 +152,7 @@ def learn_online(
         log, m = run_trial(robot, traj, ff, learn=True)
         wall = time.perf_counter() - start
         records.append(TrialRecord(trial=trial, wall_time=wall, **asdict(m)))
+        peaks.append(feedforward_peak(log))
         if keep_experience:
             X, y = log.samples()
             xs.append(X)
@@ -159,7 +165,7 @@ def learn_online(
     n = robot.n_dof
     X = np.concatenate(xs) if xs else np.zeros((0, 3 * n))
     y = np.concatenate(ys) if ys else np.zeros((0, n))
-    return LearningResult(records, X, y, first, last)
+    return LearningResult(records, X, y, first, last, ff_peaks=peaks)
 
 
 @dataclass

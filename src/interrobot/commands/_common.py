@@ -320,10 +320,17 @@ def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dic
 
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
+    import warnings
+
+    from interrobot.exceptions import HealthWarning
+
     warm_up_learners([spec.learner])
     update, bar = progress_bar(spec.n_trials, desc)
     try:
-        return run(store, spec, progress=update, learner_path=learner_path)
+        with warnings.catch_warnings():
+            # learn_and_report prints them from the record (a reused record too).
+            warnings.simplefilter("ignore", HealthWarning)
+            return run(store, spec, progress=update, learner_path=learner_path)
     finally:
         bar.close()
 

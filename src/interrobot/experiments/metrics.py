@@ -17,12 +17,31 @@ from interrobot.exceptions import InvalidParameterError
 THRESHOLD_FACTORS = (1.05, 1.1, 1.25, 1.5)
 #: The threshold is taken over this many last scratch trials.
 LAST_TRIALS = 5
+#: θ is never above this fraction of the PID-only error (issue 22): a run that stays at the
+#: PID-only error never gets below it, so it is reported not learned rather than converged.
+MAX_THRESHOLD_FRACTION = 0.5
 
 
 def convergence_threshold(
-    scratch_errors: Sequence[float], factor: float = 1.1, last: int = LAST_TRIALS
+    scratch_errors: Sequence[float],
+    factor: float = 1.1,
+    last: int = LAST_TRIALS,
+    pid_only: float | None = None,
 ) -> float:
-    """θ = factor × median of the last ``last`` scratch errors [m]."""
+    """θ = min(factor × median of the last ``last`` scratch errors,
+    ``MAX_THRESHOLD_FRACTION`` × the PID-only error) [m].
+
+    The PID-only error is ``pid_only`` when given (a run's ``health``), else the scratch run's
+    first trial (PID control while the learner is still empty; older records carry no PID-only
+    trial)."""
+    theta = factor * _plateau(scratch_errors, last, factor)
+    errors = np.asarray(scratch_errors, dtype=float)
+    pid = float(errors[0]) if pid_only is None else float(pid_only)
+    return min(theta, MAX_THRESHOLD_FRACTION * pid) if np.isfinite(pid) else theta
+
+
+def _plateau(scratch_errors: Sequence[float], last: int, factor: float = 1.0) -> float:
+    """Median of the last ``last`` scratch errors [m], checked."""
     errors = np.asarray(scratch_errors, dtype=float)
     if factor <= 0:
         raise InvalidParameterError(f"factor must be > 0, got {factor}")
@@ -35,7 +54,7 @@ def convergence_threshold(
         raise InvalidParameterError(
             "the last scratch trials diverged (non-finite errors): no convergence threshold"
         )
-    return float(factor * np.median(tail))
+    return float(np.median(tail))
 
 
 def trials_to_converge(errors: Sequence[float], threshold: float) -> int | None:
@@ -103,7 +122,7 @@ def _per_star(value, n: int, name: str) -> np.ndarray:
 
 def scratch_plateau(scratch_errors: Sequence[float], last: int = LAST_TRIALS) -> float:
     """The scratch plateau [m]: the median of the last ``last`` scratch errors (θ / factor)."""
-    return convergence_threshold(scratch_errors, 1.0, last)
+    return _plateau(scratch_errors, last)
 
 
 def pid_level(scratch_errors: Sequence[float], last: int = LAST_TRIALS) -> float:

@@ -8,9 +8,9 @@ import os
 import numpy as np
 
 from interrobot.experiments.metrics import (
+    MAX_THRESHOLD_FRACTION,
     THRESHOLD_FACTORS,
     convergence_threshold,
-    format_trials,
     trials_to_converge,
 )
 from interrobot.experiments.runs import BASELINE, RunSpec
@@ -27,15 +27,22 @@ def summarise_run(record: dict, scratch_record: dict, extra: dict | None = None)
     """
     errors = np.array([t["ee_rms"] for t in record["trials"]])
     scratch_errors = np.array([t["ee_rms"] for t in scratch_record["trials"]])
-    threshold = convergence_threshold(scratch_errors)
+    pid_only = scratch_record.get("health", {}).get("pid_only_error_m")
+    threshold = convergence_threshold(scratch_errors, pid_only=pid_only)
+    converged = trials_to_converge(errors, threshold)
     return {
         "run": record["spec"],
         "threshold_m": threshold,
-        "trials_to_converge": trials_to_converge(errors, threshold),
+        "pid_only_error_m": pid_only,
+        "trials_to_converge": converged,
+        "learned": converged is not None,
         "trials_to_converge_by_threshold_factor": {
-            f"{f:g}": trials_to_converge(errors, convergence_threshold(scratch_errors, f))
+            f"{f:g}": trials_to_converge(
+                errors, convergence_threshold(scratch_errors, f, pid_only=pid_only)
+            )
             for f in THRESHOLD_FACTORS
         },
+        "health": record.get("health"),
         "first_trial_error_m": float(errors[0]),
         "final_error_m": float(errors[-1]),
         "babbling_time_s": record["babbling_time"],
@@ -69,14 +76,26 @@ def write_run_outputs(
 
 
 def describe(spec: RunSpec, summary: dict) -> str:
-    """One line: first and last trial error and convergence."""
-    return (
+    """One line: first and last trial error and convergence ("not learned" when the run never
+    stays below the threshold), then the run's health warnings, one line each."""
+    pid = summary.get("pid_only_error_m")
+    rule = f"min(1.1 x median of the last 5 scratch trials, {MAX_THRESHOLD_FRACTION:g} x " + (
+        f"PID-only {pid * 1e3:.2f} mm)" if pid is not None else "scratch trial 1)"
+    )
+    k = summary["trials_to_converge"]
+    verdict = (
+        f"converged at trial {k}"
+        if k is not None
+        else f"not learned: never stays below the threshold within {spec.n_trials} trials"
+    )
+    line = (
         f"{spec.target} star {spec.star} {spec.init}: trial 1 "
         f"{summary['first_trial_error_m'] * 1e3:.2f} mm, trial {spec.n_trials} "
-        f"{summary['final_error_m'] * 1e3:.2f} mm; converged at trial "
-        f"{format_trials(summary['trials_to_converge'], spec.n_trials)} (threshold "
-        f"{summary['threshold_m'] * 1e3:.2f} mm = 1.1 x median of the last 5 scratch trials)"
+        f"{summary['final_error_m'] * 1e3:.2f} mm; {verdict} (threshold "
+        f"{summary['threshold_m'] * 1e3:.2f} mm = {rule})"
     )
+    warns = (summary.get("health") or {}).get("warnings", [])
+    return "\n".join([line, *(f"warning: {w}" for w in warns)])
 
 
 def render_run_video(

@@ -44,10 +44,10 @@ Task = tuple[str, tuple]
 def _grid_warnings() -> tuple[type[Warning], ...]:
     """interrobot's own warnings, which the grid issues once each, however many of its tasks
     raise them (a fast trajectory warns in every run that tracks it)."""
-    from interrobot.exceptions import VelocityLimitWarning
+    from interrobot.exceptions import HealthWarning, VelocityLimitWarning
     from interrobot.experiments.store import CorruptStoreWarning
 
-    return (VelocityLimitWarning, CorruptStoreWarning)
+    return (VelocityLimitWarning, CorruptStoreWarning, HealthWarning)
 
 
 def _execute(root: str, task: Task, cards: tuple = ()) -> list[tuple]:

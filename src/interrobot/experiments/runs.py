@@ -13,12 +13,14 @@ import json
 import os
 import re
 import time
+import warnings
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from interrobot.exceptions import InvalidParameterError
+from interrobot.exceptions import HealthWarning, InvalidParameterError
 from interrobot.experiments.inits import INITS
 from interrobot.experiments.store import Store
+from interrobot.health import assess
 from interrobot.learners import LEARNERS, make_learner, save_learner
 from interrobot.learners.base import canonical_learner, n_receptive_fields
 from interrobot.learning import LearningResult, learn_online
@@ -188,6 +190,9 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         "learner": {"class": type(configured).__name__, "params": configured.get_params()},
         **prepared.stats,
     }
+    record["health"] = assess(robot, traj, learner, result, spec.key, prepared.stats)
+    for message in record["health"]["warnings"]:
+        warnings.warn(HealthWarning(message), stacklevel=2)
     result.first_log.save(store.first_log_path(spec))
     result.last_log.save(store.last_log_path(spec))
     if spec.init == BASELINE:

@@ -26,16 +26,35 @@ from interrobot.robots.spec import PIDGains, StarSpec
 RAY_FRACTION = 0.16
 STAR1 = (0.45, 0.0, 0.22)  # (forward, sideways, up)
 STAR2 = (0.58, 0.16, 0.0)
+#: Distances from the shoulder tried for a star, as multiples of its nominal one (an elbow that
+#: folds less than the youbot's, ±120°, needs the star farther out), each at the nominal height
+#: and 0.05 and 0.1 × reach higher.
+PLACE_SCALES = (1.0, 0.9, 1.1, 0.8, 1.2, 0.7, 1.3, 1.4)
 #: A star point is accepted when IK reaches it with every joint at least this fraction of its
 #: range from a limit, and the Jacobian's smallest singular value at least this fraction of reach.
-MIN_MARGIN = 0.03
+MIN_MARGIN = 0.06
 MIN_SIGMA = 0.03
+#: Every star point stays this fraction of reach above the arm's base (the root body of the chain).
+MIN_HEIGHT = 0.05
 #: PID: closed-loop natural frequency [rad/s] and damping ratio of each joint with its own
 #: inertia at home (the paper's gains give 14-74 rad/s on its arms); a 0.05 rad error must not
 #: saturate a joint.
 OMEGA = 25.0
 ZETA = 0.7
 SATURATION_ERROR = 0.05
+#: Static error budget of a joint under PID alone, as a fraction of the joint's input scale (the
+#: range of its desired angle over the star, as the learner scales its inputs): P ≥ the largest
+#: inverse-dynamics torque of the joint on the stars / (this × that range).
+REACH_FRACTION = 0.08
+#: Under PID alone the median distance between a measured sample and the desired query, in the
+#: learner's input units, must stay within this many times the learner's reach (the distance at
+#: which a receptive field's activation falls to w_gen). The paper's arms measure 1.1-1.8.
+REACH_LIMIT = 2.0
+#: Closed-loop natural frequency of a joint at most this / the physics step (stability).
+OMEGA_STEP = 0.25
+#: A joint's damping is the servo's when, alone, it needs more than this fraction of the joint's
+#: torque limit somewhere on the stars (Menagerie puts a position servo's derivative action there).
+SERVO_DAMPING = 0.5
 
 
 @dataclass(frozen=True)
@@ -125,22 +144,42 @@ def choose_home(robot, n_starts: int = 40) -> Choice:
     )
 
 
+def base_height(robot) -> float:
+    """Height of the arm's base [m]: the body that carries the first joint's body."""
+    k = mujoco.MjData(robot.model)
+    mujoco.mj_kinematics(robot.model, k)
+    return float(k.xpos[int(robot.model.body_parentid[int(robot.model.jnt_bodyid[0])])][2])
+
+
 def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None) -> dict:
     """IK along the star's path (every 4th sample, each seeded by the previous one as the joint
-    trajectory is), with margin: joint limits and singularities kept at a distance.
+    trajectory is), with margin: joint limits and singularities kept at a distance, every point
+    ``MIN_HEIGHT`` × reach above the arm's base.
 
     Returns:
         ``{"margin": smallest joint-limit distance / range, "sigma": smallest singular value of
         the Jacobian / reach}`` over the path.
 
     Raises:
-        UnreachableTargetError: A point is out of reach or too close to a limit or a singularity.
+        UnreachableTargetError: A point is out of reach, below the base or too close to a limit
+            or a singularity.
     """
     from interrobot.trajectories import star_path
 
     if reach is None:
         reach = shoulder_and_reach(robot)[1]
     path = star_path(star)
+    where = (
+        f"{robot.name}: star {key} (centre {np.round(star.center, 3).tolist()} m, ray "
+        f"{star.ray_length:.3f} m)"
+    )
+    floor = base_height(robot) + MIN_HEIGHT * reach
+    low = float(path.x[:, 2].min())
+    if low < floor:
+        raise UnreachableTargetError(
+            f"{where} reaches down to z = {low:.3f} m, below {floor:.3f} m ({MIN_HEIGHT} × reach "
+            "above the arm's base): move it up"
+        )
     q = robot.home
     worst_margin, worst_sigma = np.inf, np.inf
     for x in path.x[::4]:
@@ -152,8 +191,7 @@ def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None)
         worst_margin, worst_sigma = min(worst_margin, margin), min(worst_sigma, sigma)
     if worst_margin < MIN_MARGIN or worst_sigma < MIN_SIGMA:
         raise UnreachableTargetError(
-            f"{robot.name}: star {key} (centre {np.round(star.center, 3).tolist()} m, ray "
-            f"{star.ray_length:.3f} m) comes within {worst_margin * 100:.1f}% of a joint limit "
+            f"{where} comes within {worst_margin * 100:.1f}% of a joint limit "
             f"and {worst_sigma:.3f} × reach of a singularity (need {MIN_MARGIN * 100:.0f}% and "
             f"{MIN_SIGMA}): move or shrink it"
         )
@@ -162,7 +200,8 @@ def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None)
 
 def choose_stars(robot) -> Choice:
     """Two 7-ray stars placed on the arm as the paper's are on theirs (module docstring), each
-    moved in or out and shrunk until IK reaches every point with margin (:func:`check_star`)."""
+    moved in or out, then up, and shrunk until IK reaches every point with margin and above the
+    base (:func:`check_star`); a star not at its nominal place says why."""
     from interrobot.robots.registry import plane_rotation
 
     shoulder, reach = shoulder_and_reach(robot)
@@ -171,10 +210,11 @@ def choose_stars(robot) -> Choice:
     planes = {"1": plane_rotation(s, u), "2": plane_rotation(f, u)}
     stars, whys = {}, []
     for key, where in (("1", STAR1), ("2", STAR2)):
-        found = None
+        found, first_miss = None, None
+        places = [(sc, up) for up in (0.0, 0.05, 0.1) for sc in PLACE_SCALES]
         for ray_scale in (1.0, 0.75, 0.5):
-            for scale in (1.0, 0.9, 1.1, 0.8, 1.2, 0.7):
-                c = _point(shoulder, reach, frame, where, scale)
+            for scale, up in places:
+                c = _point(shoulder, reach, frame, (where[0], where[1], where[2] + up), scale)
                 star = StarSpec(
                     center=tuple(float(v) for v in np.round(c, 4)),
                     rotation=planes[key],
@@ -182,28 +222,45 @@ def choose_stars(robot) -> Choice:
                 )
                 try:
                     q = check_star(robot, star, key, reach)
-                except UnreachableTargetError:
+                except UnreachableTargetError as exc:
+                    first_miss = first_miss or str(exc)
                     continue
-                found = (star, q, scale, ray_scale)
+                found = (star, q, scale, ray_scale, up)
                 break
             if found:
                 break
         if found is None:
             raise UnreachableTargetError(
                 f"{robot.name}: no placement of star {key} near the paper's (reach "
-                f"{reach:.3f} m) is reachable with margin; give the stars in the card"
+                f"{reach:.3f} m) is reachable with margin ({first_miss}); give the stars in the "
+                "card"
             )
-        star, q, scale, ray_scale = found
-        stars[key] = star
-        plane = "facing the arm" if key == "1" else "through the forward direction"
-        out = np.linalg.norm(star.center_array - shoulder) / reach
-        whys.append(
-            f"star {key}: centre {list(star.center)} m ({out:.2f} × reach from the shoulder), "
-            f"ray {star.ray_length} m ({RAY_FRACTION * ray_scale:.2f} × reach), vertical plane "
-            f"{plane}, worst joint margin {q['margin'] * 100:.0f}% of a range, worst "
-            f"conditioning {q['sigma']:.2f} × reach"
-        )
+        stars[key] = found[0]
+        whys.append(_star_why(key, found, shoulder, reach, first_miss))
     return Choice(stars, "; ".join(whys) + f" (reach {reach:.3f} m)")
+
+
+def _star_why(key, found, shoulder, reach, first_miss) -> str:
+    star, q, scale, ray_scale, up = found
+    plane = "facing the arm" if key == "1" else "through the forward direction"
+    out = np.linalg.norm(star.center_array - shoulder) / reach
+    changes = []
+    if (scale, up) != (1.0, 0.0):
+        changes.append(f"moved (× {scale:g} as far out, {up:g} × reach higher)")
+    if ray_scale != 1.0:
+        changes.append(f"shrunk (rays × {ray_scale:g})")
+    moved = (
+        f", {' and '.join(changes)} because the nominal place failed: "
+        f"{first_miss.split(': ', 1)[-1]}"
+        if changes
+        else ""
+    )
+    return (
+        f"star {key}: centre {list(star.center)} m ({out:.2f} × reach from the shoulder), "
+        f"ray {star.ray_length} m ({RAY_FRACTION * ray_scale:.2f} × reach), vertical plane "
+        f"{plane}, worst joint margin {q['margin'] * 100:.0f}% of a range, worst "
+        f"conditioning {q['sigma']:.2f} × reach{moved}"
+    )
 
 
 def mass_matrix(robot, q: np.ndarray) -> np.ndarray:
@@ -216,29 +273,172 @@ def mass_matrix(robot, q: np.ndarray) -> np.ndarray:
     return M
 
 
-def choose_pid(robot, omega: float = OMEGA, zeta: float = ZETA) -> Choice:
-    """Per-joint gains from each joint's inertia m_j at home (the mass matrix's diagonal):
-    P = m_j ω², D = 2 ζ m_j ω less the joint's own damping, I = 1e-4 P (the paper's youbot
-    ratio); P capped so that a ``SATURATION_ERROR`` rad error stays within the torque limit."""
+def star_trajectories(robot, stars: dict) -> dict:
+    """The joint trajectory of every star, by key."""
+    from interrobot.trajectories import joint_trajectory, star_path
+
+    return {k: joint_trajectory(robot, star_path(s)) for k, s in stars.items()}
+
+
+def servo_damping(robot, trajs: dict, keep: bool = False) -> Choice:
+    """Joint damping that belongs to a position servo (module constant ``SERVO_DAMPING``):
+    removed (its joints get 0), unless ``keep``. The value is the per-joint damping to use
+    [N·m·s/rad], or None when nothing changes."""
+    b = robot.model.dof_damping.copy()
+    need = np.zeros(robot.n_dof)
+    for traj in trajs.values():
+        need = np.maximum(need, np.max(np.abs(b * traj.qd), axis=0) / robot.torque_limits)
+    servo = need > SERVO_DAMPING
+    if not servo.any():
+        return Choice(None, "joint damping kept: it needs at most "
+                      f"{need.max() * 100:.0f}% of a torque limit on the stars")
+    names = [robot.joint_names[j] for j in np.flatnonzero(servo)]
+    pct = ", ".join(f"{robot.joint_names[j]} {need[j] * 100:.0f}%" for j in np.flatnonzero(servo))
+    if keep:
+        return Choice(None, f"joint damping of {names} kept (--keep-damping), although alone it "
+                      f"needs {pct} of the torque limit on the stars")
+    value = np.where(servo, 0.0, b)
+    return Choice(
+        tuple(float(v) for v in value),
+        f"joint damping {np.round(b[servo], 4).tolist()} N·m·s/rad of {names} removed: alone it "
+        f"needs {pct} of the torque limit on the stars (more than {SERVO_DAMPING:.0%}), so it is "
+        "the model's position servo's derivative action, not the joint's friction "
+        "(--keep-damping keeps it)",
+    )
+
+
+def choose_pid(
+    robot, omega: float = OMEGA, zeta: float = ZETA, trajs: dict | None = None, boost=None
+) -> Choice:
+    """Per-joint gains from each joint's inertia m_j at home (the mass matrix's diagonal) and,
+    given the stars' trajectories, the torques they need: P = max(m_j ω², τ_j / (REACH_FRACTION ×
+    r_j)) with τ_j the joint's largest inverse-dynamics torque on the stars and r_j the range of
+    its desired angle there (the learner's input scale), times ``boost`` (per joint, from
+    setup's check); D = 2 ζ √(P m_j) less the joint's own damping; I = 1e-4 P (the paper's youbot
+    ratio). P is capped so that a ``SATURATION_ERROR`` rad error stays within the torque limit
+    and the closed loop stays stable at the physics step (ω ≤ ``OMEGA_STEP`` / step)."""
+    from interrobot.learners.base import norm_in_for
+
+    n = robot.n_dof
     m = np.diag(mass_matrix(robot, robot.home))
     p = m * omega**2
-    cap = robot.torque_limits / SATURATION_ERROR
-    capped = p > cap
-    p = np.minimum(p, cap)
-    w = np.sqrt(p / m)
-    d = np.maximum(2.0 * zeta * m * w - robot.model.dof_damping, 0.1 * 2.0 * zeta * m * w)
+    load = np.zeros(n)
+    if trajs:
+        span = np.full(n, np.inf)
+        for traj in trajs.values():
+            span = np.minimum(span, norm_in_for(traj)[:n])
+            for q, qd, qdd in zip(traj.q[:-1:5], traj.qd[:-1:5], traj.qdd_mean[::5], strict=True):
+                load = np.maximum(load, np.abs(robot.inverse_dynamics(q, qd, qdd)))
+        p = np.maximum(p, load / (REACH_FRACTION * span))
+    if boost is not None:
+        p = p * np.asarray(boost, dtype=float)
+    caps = {
+        "the torque limit": robot.torque_limits / SATURATION_ERROR,
+        "stability at the physics step": m * (OMEGA_STEP / robot.physics_dt) ** 2,
+    }
+    notes = []
+    for what, cap in caps.items():
+        if (p > cap).any():
+            notes.append(f"P capped by {what} on joints {np.flatnonzero(p > cap).tolist()}")
+        p = np.minimum(p, cap)
+    dd = 2.0 * zeta * np.sqrt(p * m)
+    d = np.maximum(dd - robot.model.dof_damping, 0.1 * dd)
     gains = PIDGains(
         p=tuple(np.round(p, 4)), i=tuple(np.round(1e-4 * p, 8)), d=tuple(np.round(d, 4))
     )
-    note = (
-        f"; P capped by the torque limit on joints {np.flatnonzero(capped).tolist()}"
-        if capped.any()
+    load_why = (
+        f", at least the largest torque on the stars {np.round(load, 3).tolist()} N·m over "
+        f"{REACH_FRACTION} × each joint's range there"
+        if trajs
         else ""
     )
     return Choice(
         gains,
         f"each joint's inertia at home {np.round(m, 4).tolist()} kg·m², closed-loop natural "
-        f"frequency {omega:g} rad/s, damping ratio {zeta:g}{note}",
+        f"frequency {omega:g} rad/s{load_why}, damping ratio {zeta:g}"
+        + "".join(f"; {x}" for x in notes),
+    )
+
+
+def learner_reach(init_D: float, w_gen: float = 0.1) -> float:
+    """Distance [learner input units] at which a receptive field of ``init_D`` (r·I) activates
+    at ``w_gen``, beyond which LWPR makes a new, empty one: √(2 ln(1/w_gen) / r)."""
+    return float(np.sqrt(2.0 * np.log(1.0 / w_gen) / init_D))
+
+
+def input_gap(log, traj) -> tuple[np.ndarray, np.ndarray]:
+    """Distance between each measured sample and the desired query of the same period, in the
+    learner's input units (x / norm_in, :func:`interrobot.learners.base.norm_in_for`): the norm
+    per sample (m,), and the median |gap| of each joint's angle (n,)."""
+    from interrobot.learners.base import norm_in_for
+
+    X, _ = log.samples()
+    k = len(X)
+    Xd = np.hstack([traj.q[:k], traj.qd[:k], traj.qdd_mean[:k]])
+    z = (X - Xd) / norm_in_for(traj)
+    n = traj.q.shape[1]
+    return np.linalg.norm(z, axis=1), np.median(np.abs(z[:, :n]), axis=0)
+
+
+def check_gains(robot, trajs: dict, reach: float) -> dict:
+    """A PID-only and an oracle trial on every star with the robot's gains.
+
+    Returns:
+        Per star key: ``pid`` and ``oracle`` (TrialMetrics), ``gap_median``/``gap_p95`` (the
+        PID-only :func:`input_gap` in learner units), ``joint_gap`` (n,), and overall ``ok``
+        (stable, within the torque limits) and ``within_reach`` (every star's median gap ≤
+        ``REACH_LIMIT`` × reach).
+    """
+    from interrobot.control import OracleFeedForward, run_trial
+
+    out: dict = {"ok": True, "within_reach": True, "stars": {}}
+    for key, traj in trajs.items():
+        log, pid = run_trial(robot, traj, None, learn=False)
+        _, oracle = run_trial(robot, traj, OracleFeedForward(robot), learn=False)
+        gap, joint_gap = input_gap(log, traj)
+        star = {
+            "pid": pid,
+            "oracle": oracle,
+            "gap_median": float(np.median(gap)) if len(gap) else float("inf"),
+            "gap_p95": float(np.percentile(gap, 95)) if len(gap) else float("inf"),
+            "joint_gap": joint_gap,
+        }
+        out["stars"][key] = star
+        out["ok"] &= not (pid.diverged or oracle.diverged)
+        out["ok"] &= pid.peak_torque_ratio < 1.0 and oracle.peak_torque_ratio < 1.0
+        out["within_reach"] &= star["gap_median"] <= REACH_LIMIT * reach
+    out["reach"] = reach
+    return out
+
+
+def describe_check(check: dict) -> list[str]:
+    """One line per star of :func:`check_gains`."""
+    r = check["reach"]
+    return [
+        f"star {k}: PID-only error {s['pid'].ee_rms * 1e3:.2f} mm (peak torque "
+        f"{s['pid'].peak_torque_ratio * 100:.0f}% of the limit), oracle feed-forward "
+        f"{s['oracle'].ee_rms * 1e3:.3f} mm ({s['oracle'].peak_torque_ratio * 100:.0f}%); "
+        f"measured-to-desired gap under PID alone median {s['gap_median']:.2f}, 95th percentile "
+        f"{s['gap_p95']:.2f} learner input units (reach {r:.2f}, limit {REACH_LIMIT:g} × reach "
+        f"for the median)"
+        for k, s in check["stars"].items()
+    ]
+
+
+#: IK null-space posture weight of arms redundant for position (more than 3 joints).
+POSTURE_WEIGHT = 0.1
+
+
+def choose_posture_weight(n_dof: int) -> Choice:
+    """A posture term for arms with more joints than the 3 a position needs: IK is on position
+    only, so without it the spare joints drift along the stars into their limits; with it they
+    stay near home (the wrist keeps its home orientation as far as the path allows)."""
+    if n_dof <= 3:
+        return Choice(0.0, "no spare joints for a position")
+    return Choice(
+        POSTURE_WEIGHT,
+        f"{n_dof} joints for a 3-D position: the {n_dof - 3} spare ones are pulled towards home "
+        "in the null space, so they stay away from their limits along the stars",
     )
 
 

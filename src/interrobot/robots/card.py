@@ -10,7 +10,11 @@ optional and, when left out, chosen automatically (:mod:`interrobot.robots.autos
     home = [0, 0.4, 1.0, ...]    # [rad]; default: the MJCF's "home" keyframe, else automatic
     torque_limits = [150, ...]   # [N·m], scalar or per joint; default: read from the MJCF
     convert_actuators = false    # drive position/velocity servos' joints with torque motors
+    joint_damping = [...]        # [N·m·s/rad] per joint, replaces the MJCF's (servo damping)
     posture_weight = 0.0         # IK null-space posture term (redundant arms)
+
+    [joint_ranges]               # [rad], for joints the MJCF leaves without a range
+    joint_3 = [0.0, 6.2832]
 
     [pid]                        # scalar or per joint; default: from the inertia at home
     p = [...]
@@ -61,7 +65,9 @@ CARD_KEYS = (
     "home",
     "torque_limits",
     "convert_actuators",
+    "joint_damping",
     "posture_weight",
+    "joint_ranges",
     "pid",
     "lwpr",
     "stars",
@@ -124,7 +130,8 @@ def load_card(path: str | os.PathLike) -> RobotSpec:
 
 def _parse(path: str, raw: bytes) -> RobotSpec:
     from interrobot.robots import autosetup
-    from interrobot.robots.mjcf import collect_assets, load_model
+    from interrobot.robots.adapt import apply_overrides, arm_model
+    from interrobot.robots.mjcf import collect_assets
     from interrobot.robots.robot import Robot
 
     where = f"robot card {path!r}"
@@ -144,9 +151,14 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
     with open(mjcf, encoding="utf-8") as f:
         xml = f.read()
     assets = collect_assets(mjcf)
-    model = load_model(xml, assets, source=f"MJCF file {mjcf!r}")
     name = card.get("name", os.path.splitext(os.path.basename(path))[0])
     _check_type(name, str, "name", where)
+    model = arm_model(xml, assets, card["ee_site"], robot=name).model
+    damping = card.get("joint_damping")
+    if damping is not None:
+        damping = _vector(damping, int(model.nv), "joint_damping", where, nonneg=True)
+    ranges = _ranges(card.get("joint_ranges", {}), where)
+    apply_overrides(model, joint_damping=damping, joint_ranges=ranges, robot=name)
     convert = card.get("convert_actuators", False)
     _check_type(convert, bool, "convert_actuators", where)
     posture_weight = float(_number(card.get("posture_weight", 0.0), "posture_weight", where))
@@ -175,7 +187,11 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
     if "1" not in stars or "2" not in stars:
         auto = autosetup.choose_stars(robot).value
         stars = {**{k: v for k, v in auto.items() if k not in stars}, **stars}
-    pid = _pid(card["pid"], n, where) if "pid" in card else autosetup.choose_pid(robot).value
+    if "pid" in card:
+        pid = _pid(card["pid"], n, where)
+    else:
+        trajs = autosetup.star_trajectories(robot, stars)
+        pid = autosetup.choose_pid(robot, trajs=trajs).value
     lwpr = card.get("lwpr", {})
     _check_keys(lwpr, LWPR_KEYS, f"{where} [lwpr]")
     auto_d, auto_alpha = autosetup.choose_lwpr(n).value
@@ -199,6 +215,8 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
         home=home,
         torque_limits=None if limits is None else tuple(np.broadcast_to(limits, (n,))),
         convert_actuators=convert,
+        joint_damping=None if damping is None else tuple(damping),
+        joint_ranges=ranges,
         card_path=path,
         card_hash=digest.hexdigest(),
     )
@@ -257,6 +275,20 @@ def _vector(v, n: int, key: str, where: str, scalar_ok=False, positive=False, no
     if nonneg and np.any(arr < 0):
         raise InvalidParameterError(f"{where}: {key} must be >= 0, got {v!r}")
     return float(arr[0]) if len(values) == 1 and not isinstance(v, list) else tuple(arr.tolist())
+
+
+def _ranges(table, where: str) -> tuple[tuple[str, float, float], ...]:
+    _check_type(table, dict, "joint_ranges", where)
+    out = []
+    for joint, v in table.items():
+        lo, hi = _vector(v, 2, f"joint_ranges.{joint}", where)
+        if not lo < hi:
+            raise InvalidParameterError(
+                f"{where}: joint_ranges.{joint} must be [lower, upper] with lower < upper [rad], "
+                f"got {v!r}"
+            )
+        out.append((str(joint), lo, hi))
+    return tuple(out)
 
 
 def _pid(table, n: int, where: str) -> PIDGains:
@@ -323,9 +355,14 @@ def write_card(path: str | os.PathLike, fields: dict, why: dict[str, str] | None
                 lines.append(f"# {part}")
 
     for key in CARD_KEYS:
-        if key in fields and key not in ("pid", "lwpr", "stars"):
+        if key in fields and key not in ("pid", "lwpr", "stars", "joint_ranges"):
             comment(key)
             lines.append(f"{key} = {_fmt(fields[key])}")
+    if "joint_ranges" in fields:
+        lines.append("")
+        comment("joint_ranges")
+        lines.append("[joint_ranges]")
+        lines += [f"{_fmt(k)} = {_fmt(v)}" for k, v in fields["joint_ranges"].items()]
     for table in ("pid", "lwpr"):
         if table in fields:
             lines.append("")

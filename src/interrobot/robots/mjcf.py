@@ -54,9 +54,8 @@ def torque_limits_from_model(m: mujoco.MjModel, robot: str, convert: bool = Fals
     if servos and not convert:
         raise InvalidModelError(
             f"model {robot!r}: actuators {servos} are position/velocity servos, whose ctrlrange "
-            "is a set-point, not a torque; replace them with <motor> actuators with a torque "
-            "ctrlrange, or convert them (card: convert_actuators = true; Robot: "
-            "convert_actuators=True), which needs forcerange or the joint's actuatorfrcrange"
+            "is a set-point, not a torque: 'interrobot setup ARM.xml' converts them to torque "
+            "motors; in a card: convert_actuators = true; Robot: convert_actuators=True"
         )
     limits = np.empty(m.nu)
     missing = []
@@ -72,9 +71,10 @@ def torque_limits_from_model(m: mujoco.MjModel, robot: str, convert: bool = Fals
             missing.append(_actuator_name(m, a))
     if missing:
         raise InvalidModelError(
-            f"torque limits of {robot!r} are missing for actuators {missing}: give torque_limits "
-            "(card: torque_limits = [...]), or set forcerange on the actuator, actuatorfrcrange "
-            "on its joint, or a <motor>'s ctrlrange"
+            f"torque limits of {robot!r} are missing for actuators {missing}: give them with "
+            f"'interrobot setup ARM.xml --torque-limits {','.join(['a'] * min(m.nu, 3))},...' "
+            "(one per joint, N·m; a card: torque_limits = [...]), or set forcerange on the "
+            "actuator or actuatorfrcrange on its joint"
         )
     return limits
 

@@ -179,9 +179,15 @@ class Robot:
         """Build a registry robot (see :mod:`interrobot.robots.registry`) or a card's robot
         (:mod:`interrobot.robots.card`; its model is rebuilt from the MJCF text it carries)."""
         if spec.mjcf_xml is not None:
-            from interrobot.robots.mjcf import load_model
+            from interrobot.robots.adapt import apply_overrides, arm_model
 
-            model = load_model(spec.mjcf_xml, spec.mjcf_assets, source=f"MJCF {spec.xml!r}")
+            model = arm_model(spec.mjcf_xml, spec.mjcf_assets, spec.ee_site, robot=spec.name).model
+            apply_overrides(
+                model,
+                joint_damping=spec.joint_damping,
+                joint_ranges=spec.joint_ranges,
+                robot=spec.name,
+            )
             kwargs.setdefault("home", spec.home)
             kwargs.setdefault("torque_limits", spec.torque_limits)
             kwargs.setdefault("convert_actuators", spec.convert_actuators)
@@ -246,7 +252,9 @@ class Robot:
                 if not m.jnt_limited[j]
             ]
             raise InvalidModelError(
-                f"model {self.name!r}: joints {free} have no range; IK needs joint limits"
+                f"model {self.name!r}: joints {free} have no range and IK needs one: "
+                "'interrobot setup' gives them one (--continuous-range), a card: [joint_ranges] "
+                "NAME = [lower, upper]"
             )
 
     def _validate_couplings(self) -> None:
@@ -557,7 +565,7 @@ class Robot:
         eye3 = np.eye(3)
         null_step = self.posture_weight > 0.0 and self.n_dof > 1
         err = np.inf
-        for _ in range(max_iter):
+        for it in range(max_iter):
             e = x - self.fk(q)
             err = float(np.linalg.norm(e))
             if err <= tol:
@@ -565,9 +573,10 @@ class Robot:
             J = self.jacobian(q)
             J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * eye3)
             dq = J_pinv @ e
-            if null_step and err > 1e-6:
+            if null_step and err > 1e-6 and it < max_iter // 2:
                 # The damped pseudo-inverse leaks a little of the posture step into task space,
-                # so the last micrometre is polished without it.
+                # and near a joint limit the clipped step fights it: the last micrometre, and
+                # the second half of the iterations, are polished without it.
                 z = self.posture_weight * (self.home - q)
                 dq += z - J_pinv @ (J @ z)
             q = np.clip(q + dq, self.q_lower, self.q_upper)

@@ -124,6 +124,10 @@ class RobotSpec:
     home: Home posture [rad], shape (n,); None: the MJCF's ``home`` keyframe.
     torque_limits: Per-joint torque limits [N·m]; None: read from the MJCF's actuators.
     convert_actuators: Drive position/velocity actuators' joints with torque motors instead.
+    joint_damping: Per-joint damping [N·m·s/rad] replacing the MJCF's (servo damping removed by
+        ``setup``); None: the MJCF's.
+    joint_ranges: ``((joint, lower, upper), ...)`` [rad] for joints the MJCF leaves without a
+        range (continuous joints; IK needs one).
     card_path: The card file it was read from (absolute), else None.
     card_hash: Content hash of the card and everything it references, part of run keys.
     """
@@ -142,6 +146,8 @@ class RobotSpec:
     home: tuple[float, ...] | None = None
     torque_limits: tuple[float, ...] | None = None
     convert_actuators: bool = False
+    joint_damping: tuple[float, ...] | None = None
+    joint_ranges: tuple[tuple[str, float, float], ...] = ()
     card_path: str | None = None
     card_hash: str | None = None
 

@@ -1,0 +1,169 @@
+"""Health checks of a learning run: did it learn, and if not, what stopped it (issue 22).
+
+A run on an arm the learner cannot work with looks, by its numbers alone, like a run that
+converged at once: ten trials at the PID-only error sit at their own median. Every run
+(``learn``, ``transfer``, ``reproduce``) therefore carries a ``health`` entry in its record:
+
+- ``pid_only_error_m``: the star's tracking error under PID alone (one trial, no feed-forward).
+  The convergence threshold is never above ``MAX_THRESHOLD_FRACTION`` of it
+  (:func:`interrobot.experiments.metrics.convergence_threshold`), so a run that stays at the
+  PID-only error is reported **not learned**, never converged.
+- ``learned``, ``threshold_m``, ``converged_at``: the run judged against its own plateau with that
+  rule (a scratch run; other runs are judged against their scratch baseline by the summary).
+- ``warnings``: one line each, at most once per run —
+  the feed-forward was ≈ 0 for a whole trial (the learner predicted nothing);
+  the desired states (the learner's queries) of the last trial lie far from every measured
+  sample it was trained on, in its input units (its receptive fields never cover them);
+  time at the torque limit;
+  a transfer map whose held-out normalised MSE is above 1 (worse than predicting the mean).
+
+``runs.run`` issues the warnings as :class:`~interrobot.exceptions.HealthWarning` (a grid
+issues each once), and ``learn``/``transfer`` print them from the record.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "FAR_FRACTION",
+    "assess",
+    "pid_only_error",
+    "FF_ZERO",
+    "feedforward_peak",
+    "query_distances",
+    "run_health",
+]
+
+#: A trial's feed-forward counts as ≈ 0 when its largest |τ_ff| / torque limit is at most this.
+FF_ZERO = 1e-6
+#: Warn when more than this fraction of the last trial's queries are beyond the learner's reach
+#: of every measured sample.
+FAR_FRACTION = 0.5
+#: Reach used for learners without an LWPR distance metric: LWPR's at init_D = 25, w_gen = 0.1.
+DEFAULT_REACH = float(np.sqrt(2.0 * np.log(10.0) / 25.0))
+
+
+def feedforward_peak(log) -> float:
+    """Largest |τ_ff| / torque limit of a trial log (0 for a trial that never stepped)."""
+    k = log.n_done
+    if k == 0:
+        return 0.0
+    return float(np.max(np.abs(log.tau_ff[:k]) / log.torque_limits))
+
+
+def query_distances(traj, X_seen: np.ndarray, norm_in: np.ndarray) -> np.ndarray:
+    """Distance of each desired query (q_d, q̇_d, mean q̈_d) of a trial to the nearest of the
+    samples ``X_seen`` (m, 3n), in the learner's input units (x / norm_in)."""
+    from scipy.spatial import cKDTree
+
+    Xd = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
+    if len(X_seen) == 0:
+        return np.full(len(Xd), np.inf)
+    tree = cKDTree(np.asarray(X_seen) / norm_in)
+    d, _ = tree.query(Xd / norm_in, k=1)
+    return np.asarray(d, dtype=float)
+
+
+def _reach(learner) -> float:
+    from interrobot.robots.autosetup import learner_reach
+
+    D = getattr(learner, "init_D", None)
+    w = getattr(learner, "w_gen", 0.1)
+    if isinstance(D, int | float) and D > 0 and 0 < w < 1:
+        return learner_reach(float(D), float(w))
+    return DEFAULT_REACH
+
+
+def _norm_in(learner, traj) -> np.ndarray:
+    """The learner's input scales (its ``norm_in``), else the task's (``norm_in_for``)."""
+    from interrobot.learners.base import norm_in_for
+
+    base = norm_in_for(traj)
+    n = getattr(learner, "norm_in", None)
+    if n is None:
+        return base
+    n = np.asarray(n, dtype=float).reshape(-1)
+    if n.size == base.size:
+        return n
+    return np.full(base.shape, float(n[0])) if n.size == 1 else base
+
+
+def pid_only_error(robot, traj) -> float:
+    """Tracking error [m] of one trial of ``traj`` under PID alone."""
+    from interrobot.control import run_trial
+
+    return float(run_trial(robot, traj, None, learn=False)[1].ee_rms)
+
+
+def assess(robot, traj, learner, result, key: str, stats: dict | None = None) -> dict:
+    """:func:`run_health` of a finished run (``runs.run`` calls it): one PID-only trial, the
+    last trial's queries against every measured sample, the trials' feed-forward."""
+    queries = query_distances(traj, result.experience_X, _norm_in(learner, traj))
+    return run_health(
+        key,
+        result.errors,
+        pid_only_error(robot, traj),
+        [r.__dict__ for r in result.records],
+        result.ff_peaks,
+        queries,
+        _reach(learner),
+        (stats or {}).get("map_heldout_nmse"),
+    )
+
+
+def run_health(
+    key: str,
+    errors: np.ndarray,
+    pid_only_error: float,
+    records: list,
+    ff_peaks: list[float],
+    queries: np.ndarray,
+    reach: float,
+    map_nmse: float | None = None,
+) -> dict:
+    """The ``health`` entry of a run record (module docstring).
+
+    Args:
+        key: The run key, for the messages.
+        errors: Tracking errors of the trials [m].
+        pid_only_error: Tracking error of the star under PID alone [m].
+        records: The trials' metrics (``time_at_limit`` [s] each).
+        ff_peaks: :func:`feedforward_peak` of each trial.
+        queries: :func:`query_distances` of the last trial.
+        reach: The learner's reach in its input units.
+        map_nmse: The transfer map's held-out normalised MSE, if the run transferred.
+    """
+    from interrobot.experiments.metrics import (
+        LAST_TRIALS,
+        convergence_threshold,
+        trials_to_converge,
+    )
+
+    errors = np.asarray(errors, dtype=float)
+    out: dict = {"pid_only_error_m": float(pid_only_error), "warnings": []}
+    if len(errors) >= LAST_TRIALS and np.all(np.isfinite(errors[-LAST_TRIALS:])):
+        theta = convergence_threshold(errors, pid_only=pid_only_error)
+        k = trials_to_converge(errors, theta)
+        out.update(threshold_m=theta, converged_at=k, learned=k is not None)
+    warn = out["warnings"].append
+    zero = [i + 1 for i, p in enumerate(ff_peaks) if p <= FF_ZERO]
+    if zero:
+        warn(f"{key}: the feed-forward was ≈ 0 for the whole of trials {zero}: the learner "
+             "predicted nothing there (PID alone)")
+    far = float(np.mean(queries > reach)) if len(queries) else 0.0
+    out["far_query_fraction"] = far
+    if far > FAR_FRACTION:
+        warn(f"{key}: {far:.0%} of the last trial's queries lie more than the learner's reach "
+             f"({reach:.2f} input units) from every sample it was trained on (median distance "
+             f"{np.median(queries):.2f}): it cannot predict there; stiffer gains bring the "
+             "measured states closer ('interrobot setup CARD.toml' checks them)")
+    at_limit = [(r["trial"], r["time_at_limit"]) for r in records if r["time_at_limit"] > 0]
+    if at_limit:
+        total = sum(t for _, t in at_limit)
+        warn(f"{key}: {total:.2f} s at the torque limit, in trials "
+             f"{[k for k, _ in at_limit]}")
+    if map_nmse is not None and np.isfinite(map_nmse) and map_nmse > 1.0:
+        warn(f"{key}: the transfer map's held-out normalised MSE is {map_nmse:.2f} > 1: worse "
+             "than predicting the target's mean")
+    return out
