@@ -115,7 +115,7 @@ def test_card_travels_by_content(arms, tmp_path):
         ('mjcf = "arm6.xml"\nee_site = "tool"\n[pid]\np = [1, 2]\ni = 0\nd = 1\n', "6 values"),
         ('mjcf = "arm6.xml"\nee_site = "tool"\n[lwpr]\ninit_d = 3\n', r"valid keys are: init_D"),
         ('mjcf = "arm6.xml"\nee_site = "tool"\ntorque_limits = -1\n', r"must be > 0"),
-        ('mjcf = "arm6.xml"\nee_site = "nose"\n', r"no site named 'nose'"),
+        ('mjcf = "arm6.xml"\nee_site = "nose"\n', r"no site or body named 'nose'"),
         ("mjcf = \n", r"not valid TOML"),
     ],
 )
@@ -199,9 +199,10 @@ def test_setup_writes_a_card_that_loads_and_refuses_to_overwrite(arms, capsys):
 
 def test_setup_errors_write_nothing(arms, capsys):
     out = arms / "bad.toml"
-    assert main(["setup", str(arms / "arm7.xml"), "--ee-site", "flange", "--out", str(out)]) == 2
+    iiwa = os.path.join(ASSETS, "menagerie", "iiwa14.xml")  # no forcerange: no torque limits
+    assert main(["setup", iiwa, "--ee-site", "attachment_site", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "convert" in err and len(err.strip().splitlines()) == 1
+    assert "--torque-limits" in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
     assert main(["setup", str(arms / "nope.xml"), "--ee-site", "x", "--out", str(out)]) == 2
     assert not out.exists()

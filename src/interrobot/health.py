@@ -8,8 +8,10 @@ converged at once: ten trials at the PID-only error sit at their own median. Eve
   The convergence threshold is never above ``MAX_THRESHOLD_FRACTION`` of it
   (:func:`interrobot.experiments.metrics.convergence_threshold`), so a run that stays at the
   PID-only error is reported **not learned**, never converged.
-- ``learned``, ``threshold_m``, ``converged_at``: the run judged against its own plateau with that
-  rule (a scratch run; other runs are judged against their scratch baseline by the summary).
+- ``learned``: from some trial on, every error is ≤ ``MAX_THRESHOLD_FRACTION`` × the PID-only
+  error; a run that is not gets a "not learned" warning.
+- ``threshold_m``, ``converged_at``: the run judged against its own plateau with that rule (a
+  scratch run's; other runs are judged against their scratch baseline by the run summary).
 - ``warnings``: one line each, at most once per run —
   the feed-forward was ≈ 0 for a whole trial (the learner predicted nothing);
   the desired states (the learner's queries) of the last trial lie far from every measured
@@ -136,16 +138,23 @@ def run_health(
     """
     from interrobot.experiments.metrics import (
         LAST_TRIALS,
+        MAX_THRESHOLD_FRACTION,
         convergence_threshold,
         trials_to_converge,
     )
 
     errors = np.asarray(errors, dtype=float)
     out: dict = {"pid_only_error_m": float(pid_only_error), "warnings": []}
+    half = MAX_THRESHOLD_FRACTION * pid_only_error
+    out["learned"] = trials_to_converge(errors, half) is not None
     if len(errors) >= LAST_TRIALS and np.all(np.isfinite(errors[-LAST_TRIALS:])):
         theta = convergence_threshold(errors, pid_only=pid_only_error)
-        k = trials_to_converge(errors, theta)
-        out.update(threshold_m=theta, converged_at=k, learned=k is not None)
+        out.update(threshold_m=theta, converged_at=trials_to_converge(errors, theta))
+    if not out["learned"]:
+        out["warnings"].append(
+            f"{key}: not learned: the error never stays below {MAX_THRESHOLD_FRACTION:g} × the "
+            f"PID-only error ({pid_only_error * 1e3:.2f} mm) within {len(errors)} trials"
+        )
     warn = out["warnings"].append
     zero = [i + 1 for i, p in enumerate(ff_peaks) if p <= FF_ZERO]
     if zero:

@@ -100,7 +100,8 @@ class LearningResult:
     experience: All measured samples of every trial, X = (q, q̇, q̈) and τ (the data a source
         robot shares with others in knowledge transfer).
     first_log, last_log: Trial logs of the first and the last trial.
-    ff_peaks: Largest |τ_ff| / torque limit of each trial (:func:`interrobot.health.feedforward_peak`).
+    ff_peaks: Largest |τ_ff| / torque limit of each trial
+        (:func:`interrobot.health.feedforward_peak`).
     """
 
     records: list[TrialRecord]

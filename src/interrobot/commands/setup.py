@@ -188,7 +188,10 @@ def write(args: argparse.Namespace) -> int:
         robot.model.dof_damping[:] = damping.value
         fields["joint_damping"] = list(damping.value)
         why["joint_damping"] = f"automatic: {damping.why}"
-    pid, lines = _gains(robot, trajs, omega)
+    hint = "; the kept joint damping alone saturates them: drop --keep-damping" if (
+        args.keep_damping and "kept (--keep-damping)" in damping.why
+    ) else ""
+    pid, lines = _gains(robot, trajs, omega, hint)
     fields["pid"] = {"p": list(pid.value.p), "i": list(pid.value.i), "d": list(pid.value.d)}
     why["pid"] = f"automatic: {pid.why}; " + "; ".join(lines)
     print(f"PID gains: P {list(pid.value.p)}, I {list(pid.value.i)}, D {list(pid.value.d)}")
@@ -293,7 +296,7 @@ def _check_degrees(m, unit: str, name: str) -> None:
         return
     limited = m.jnt_limited.astype(bool)
     written = np.degrees(np.abs(m.jnt_range[limited]))
-    if limited.any() and written.max() <= 2 * np.pi + 1e-6:
+    if limited.any() and written.max() <= 2.01 * np.pi:  # ±2π, rounded as models write it
         raise InvalidModelError(
             f"model {name!r} is in degrees (<compiler angle> absent or 'degree', MuJoCo's "
             f"default) but every joint range is within ±{written.max():.3g} degrees: they look "
@@ -315,7 +318,7 @@ def _has_home_key(robot) -> bool:
 MAX_ATTEMPTS = 6
 
 
-def _gains(robot, trajs: dict, omega: float):
+def _gains(robot, trajs: dict, omega: float, hint: str = ""):
     """Gains from :func:`autosetup.choose_pid`, checked by :func:`autosetup.check_gains`: lowered
     (ω × 0.7, boosts halved) while a trial is unstable or at the torque limit; raised (P × 4 on
     the joints whose angle gap is largest) while the measured states stay out of the learner's
@@ -354,7 +357,7 @@ def _gains(robot, trajs: dict, omega: float):
         raise InterrobotError(
             f"{robot.name}: no PID gains down to ω = {omega / 0.7:.3g} rad/s track the stars "
             "stably within the torque limits; check the torque limits (--torque-limits) and "
-            "masses"
+            f"masses{hint}"
         )
     choice, lines, boost = last_ok
     robot.set_gains(choice.value)

@@ -30,12 +30,13 @@ def summarise_run(record: dict, scratch_record: dict, extra: dict | None = None)
     pid_only = scratch_record.get("health", {}).get("pid_only_error_m")
     threshold = convergence_threshold(scratch_errors, pid_only=pid_only)
     converged = trials_to_converge(errors, threshold)
+    own_pid = (record.get("health") or {}).get("pid_only_error_m", pid_only)
     return {
         "run": record["spec"],
         "threshold_m": threshold,
         "pid_only_error_m": pid_only,
         "trials_to_converge": converged,
-        "learned": converged is not None,
+        "learned": learned(errors, own_pid),
         "trials_to_converge_by_threshold_factor": {
             f"{f:g}": trials_to_converge(
                 errors, convergence_threshold(scratch_errors, f, pid_only=pid_only)
@@ -51,6 +52,14 @@ def summarise_run(record: dict, scratch_record: dict, extra: dict | None = None)
         "learner": record.get("learner"),
         **(extra or {}),
     }
+
+
+def learned(errors, pid_only: float | None) -> bool:
+    """Whether a run learned: from some trial on, every error is ≤ ``MAX_THRESHOLD_FRACTION`` ×
+    the PID-only error (the lowest threshold can be; True when the PID-only error is unknown)."""
+    if pid_only is None:
+        return True
+    return trials_to_converge(errors, MAX_THRESHOLD_FRACTION * pid_only) is not None
 
 
 def write_run_outputs(
@@ -83,11 +92,15 @@ def describe(spec: RunSpec, summary: dict) -> str:
         f"PID-only {pid * 1e3:.2f} mm)" if pid is not None else "scratch trial 1)"
     )
     k = summary["trials_to_converge"]
-    verdict = (
-        f"converged at trial {k}"
-        if k is not None
-        else f"not learned: never stays below the threshold within {spec.n_trials} trials"
-    )
+    if k is not None:
+        verdict = f"converged at trial {k}"
+    elif summary.get("learned", True):
+        verdict = f"not converged within {spec.n_trials} trials"
+    else:
+        verdict = (
+            f"not learned: never stays below {MAX_THRESHOLD_FRACTION:g} x the PID-only error "
+            f"within {spec.n_trials} trials"
+        )
     line = (
         f"{spec.target} star {spec.star} {spec.init}: trial 1 "
         f"{summary['first_trial_error_m'] * 1e3:.2f} mm, trial {spec.n_trials} "

@@ -161,7 +161,10 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
     apply_overrides(model, joint_damping=damping, joint_ranges=ranges, robot=name)
     convert = card.get("convert_actuators", False)
     _check_type(convert, bool, "convert_actuators", where)
-    posture_weight = float(_number(card.get("posture_weight", 0.0), "posture_weight", where))
+    auto_posture = autosetup.choose_posture_weight(int(model.nv)).value  # as setup chooses
+    posture_weight = float(
+        _number(card.get("posture_weight", auto_posture), "posture_weight", where)
+    )
     n = int(model.nv)
     home = card.get("home")
     home = None if home is None else _vector(home, n, "home", where)
@@ -384,3 +387,4 @@ def write_card(path: str | os.PathLike, fields: dict, why: dict[str, str] | None
         ]
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
         f.write("\n".join(lines).rstrip() + "\n")
+

@@ -1,0 +1,167 @@
+"""MuJoCo Menagerie arms as published, from ``setup`` to ``transfer`` (issue 22).
+
+The arms are Menagerie's MJCF with the meshes removed and nothing else changed
+(tests/assets/menagerie, each file's header names its source): position servos (UR5e, Gen3,
+Lite 6, ViperX), general servos (Panda, iiwa, xArm7, Sawyer), servo damping (UR5e's 200),
+no torque limits (iiwa), continuous joints (Gen3), light wrists (ViperX, Lite 6, xArm7), grippers
+with joints, tendons and equality constraints (Panda, xArm7, ViperX), 6 and 7 DoF. No network:
+``menagerie:NAME`` reads a checkout folder (MENAGERIE_ROOT) made from the same files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import mujoco
+import numpy as np
+import pytest
+
+from interrobot.cli import main
+from interrobot.exceptions import InvalidModelError
+from interrobot.robots import get_spec, load_robot
+from interrobot.robots.adapt import arm_model
+
+MENAGERIE = os.path.join(os.path.dirname(__file__), "assets", "menagerie")
+#: file name: (Menagerie folder, end effector, extra setup flags: only what the model lacks).
+ARMS = {
+    "ur5e": ("universal_robots_ur5e", "wrist_3_link", []),
+    "panda": ("franka_emika_panda", "hand", []),
+    "iiwa14": ("kuka_iiwa_14", "attachment_site", ["--torque-limits", "320,320,176,176,110,40,40"]),
+    "gen3": ("kinova_gen3", "pinch_site", []),
+    "xarm7": ("ufactory_xarm7", "link_tcp", []),
+    "lite6": ("ufactory_lite6", "attachment_site", []),
+    "vx300s": ("trossen_vx300s", "pinch", []),
+    "sawyer": ("rethink_robotics_sawyer", "attachment_site", []),
+}
+
+
+def _xml(name: str) -> str:
+    with open(os.path.join(MENAGERIE, f"{name}.xml"), encoding="utf-8") as f:
+        return f.read()
+
+
+def _setup(tmp_path, name: str, *flags: str) -> tuple[int, str]:
+    shutil.copy(os.path.join(MENAGERIE, f"{name}.xml"), tmp_path)
+    card = str(tmp_path / f"{name}.toml")
+    _, site, extra = ARMS[name]
+    code = main(["setup", str(tmp_path / f"{name}.xml"), "--ee-site", site, *extra, *flags])
+    return code, card
+
+
+# ------------------------------------------------------------------------------ the model
+def test_gripper_joints_are_locked_and_a_body_can_be_the_end_effector():
+    arm = arm_model(_xml("panda"), (), "hand", robot="panda")
+    m = arm.model
+    assert m.nq == 7 and m.nu == 7 and m.neq == 0 and m.ntendon == 0
+    assert arm.locked == ["finger_joint1", "finger_joint2"]
+    np.testing.assert_allclose(m.key_qpos[0], [0, 0, 0, -1.57079, 0, 1.57079, -0.7853])
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "hand") >= 0
+    # The locked fingers' mass rides on the arm.
+    full = mujoco.MjModel.from_xml_string(_xml("panda"))
+    assert np.isclose(m.body_mass.sum(), full.body_mass.sum())
+    with pytest.raises(InvalidModelError, match="no site or body named 'nose'"):
+        arm_model(_xml("panda"), (), "nose", robot="panda")
+
+
+def test_setup_converts_servos_removes_servo_damping_and_ranges_continuous_joints(
+    tmp_path, capsys
+):
+    code, card = _setup(tmp_path, "ur5e")
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "converted to torque motors" in out
+    assert "joint damping [200.0, 200.0, 200.0]" in out and "removed" in out
+    robot = load_robot(card)
+    np.testing.assert_array_equal(robot.model.dof_damping[:3], 0.0)
+    np.testing.assert_array_equal(robot.model.dof_damping[3:], 15.0)  # the wrists' is kept
+    np.testing.assert_array_equal(robot.model.dof_armature, 0.1)  # armature kept
+    # Kept, the servo damping alone saturates the big joints along the stars: refused, saying so.
+    kept = tmp_path / "k.toml"
+    code, _ = _setup(tmp_path, "ur5e", "--keep-damping", "--out", str(kept))
+    captured = capsys.readouterr()
+    assert "kept (--keep-damping)" in captured.out
+    assert code == 2 and "drop --keep-damping" in captured.err and not kept.exists()
+    code, card = _setup(tmp_path, "gen3", "--continuous-range", "2.5")
+    out = capsys.readouterr().out
+    assert code == 0 and "have no range (continuous)" in out
+    robot = load_robot(card)
+    j3 = robot.joint_names.index("joint_3")
+    np.testing.assert_allclose([robot.q_lower[j3], robot.q_upper[j3]], [0.6416, 5.6416])
+
+
+def test_missing_torque_limits_name_the_flag(tmp_path, capsys):
+    shutil.copy(os.path.join(MENAGERIE, "iiwa14.xml"), tmp_path)
+    code = main(["setup", str(tmp_path / "iiwa14.xml"), "--ee-site", "attachment_site"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--torque-limits" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "iiwa14.toml").exists()
+    with pytest.raises(SystemExit):
+        main(["setup", str(tmp_path / "iiwa14.xml"), "--ee-site", "attachment_site",
+              "--torque-limits", "1,-2"])
+    assert "--torque-limits must be numbers > 0" in capsys.readouterr().err
+
+
+def test_degree_models(tmp_path, capsys):
+    xml = _xml("ur5e").replace('angle="radian"', 'angle="degree"')
+    (tmp_path / "deg.xml").write_text(xml)  # ranges of ±6.28 read as degrees: refused
+    code = main(["setup", str(tmp_path / "deg.xml"), "--ee-site", "wrist_3_link"])
+    assert code == 2 and "look like radians" in capsys.readouterr().err
+    # The same arm written in degrees (ranges ±360, ±180) is the radian arm.
+    xml = xml.replace("6.28319", "360").replace('range="-3.1415 3.1415"', 'range="-180 180"')
+    (tmp_path / "deg.xml").write_text(xml)
+    code = main(["setup", str(tmp_path / "deg.xml"), "--ee-site", "wrist_3_link"])
+    assert code == 0 and "angles in degrees" in capsys.readouterr().out
+    robot = load_robot(str(tmp_path / "deg.toml"))
+    np.testing.assert_allclose(robot.q_upper, [2 * np.pi] * 2 + [np.pi] + [2 * np.pi] * 3)
+
+
+def test_menagerie_name_through_the_package(tmp_path, monkeypatch, capsys):
+    root = tmp_path / "checkout" / "trossen_vx300s"
+    root.mkdir(parents=True)
+    shutil.copy(os.path.join(MENAGERIE, "vx300s.xml"), root / "vx300s.xml")
+    monkeypatch.setenv("MENAGERIE_ROOT", str(tmp_path / "checkout"))
+    monkeypatch.chdir(tmp_path)
+    assert main(["setup", "menagerie:trossen_vx300s", "--ee-site", "pinch"]) == 0
+    out = capsys.readouterr().out
+    assert "['left_finger', 'right_finger'] are not on the chain" in out
+    spec = get_spec(str(tmp_path / "trossen_vx300s.toml"))
+    assert os.path.isabs(os.path.join(tmp_path, "x")) and len(spec.pid.p) == 6
+    assert main(["setup", "menagerie:trossen_vx300", "--ee-site", "pinch"]) == 2
+    assert "menagerie:trossen_vx300" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------ every arm
+@pytest.fixture(scope="session")
+def shared_store(tmp_path_factory):
+    """One store for every arm's runs: the youbot's babbling and scratch experience (the
+    transfer source) are made once and reused by every arm."""
+    return str(tmp_path_factory.mktemp("menagerie_store"))
+
+
+def _config(path: str) -> dict:
+    with open(os.path.join(path, "config.json"), encoding="utf-8") as f:
+        return json.load(f)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(ARMS))
+def test_arm_from_setup_to_transfer(tmp_path, shared_store, name, capsys):
+    """setup → track → learn 10 trials (both stars) → transfer from the youbot, the model as
+    published: learning ends at ≤ 1/10 of the PID-only error on both stars, and transfer's
+    first trial is better than scratch's."""
+    code, card = _setup(tmp_path, name)
+    assert code == 0, capsys.readouterr().out
+    o = str(tmp_path / "o")
+    assert main(["track", card, "--out", f"{o}/track"]) == 0
+    for star in ("1", "2"):
+        learn = ["learn", card, "--star", star, "--trials", "10", "--out", f"{o}/learn{star}"]
+        assert main([*learn, "--cache", shared_store]) == 0
+        cfg = _config(f"{o}/learn{star}")
+        assert cfg["learned"] and cfg["trials_to_converge"] is not None
+        assert cfg["final_error_m"] <= cfg["pid_only_error_m"] / 10, (name, star, cfg)
+    transfer = ["transfer", "--source", "youbot", "--target", card, "--trials", "10"]
+    assert main([*transfer, "--out", f"{o}/transfer", "--cache", shared_store]) == 0
+    t1 = _config(f"{o}/transfer")["first_trial_error_m"]
+    assert t1 < _config(f"{o}/learn1")["first_trial_error_m"], name
