@@ -213,6 +213,8 @@ def joint_trajectory(robot, path: TaskPath, *, q0: np.ndarray | None = None) -> 
     """
     q = np.empty((len(path.t), robot.n_dof))
     seed = robot.home if q0 is None else q0
+    if getattr(robot, "posture_weight", 0.0) > 0 and len(path.x):
+        seed = _posture_start(robot, path.x[0], robot.ik(path.x[0], seed))
     for k, x in enumerate(path.x):
         q[k] = seed = robot.ik(x, seed)
     spline = CubicSpline(path.t, q, axis=0, bc_type="clamped")
@@ -227,6 +229,21 @@ def joint_trajectory(robot, path: TaskPath, *, q0: np.ndarray | None = None) -> 
             f"{robot.joint_names[j]!r} [{robot.q_lower[j]:.3f}, {robot.q_upper[j]:.3f}] rad"
         )
     return JointTrajectory(t=path.t, q=q, qd=qd, qdd=qdd, x=path.x.copy(), spline=spline)
+
+
+def _posture_start(robot, x: np.ndarray, q: np.ndarray, max_iter: int = 300) -> np.ndarray:
+    """The IK solution for x where the posture term is at rest: null-space steps towards home
+    until they vanish. A redundant arm's IK applies the posture term a little at each sample,
+    so a path started anywhere else drifts towards it over its first samples (a jerk at the
+    start); started here, it does not."""
+    w, eye = robot.posture_weight, np.eye(robot.n_dof)
+    for _ in range(max_iter):
+        J = robot.jacobian(q)
+        step = (eye - np.linalg.pinv(J) @ J) @ (w * (robot.home - q))
+        if np.linalg.norm(step) < 1e-10:
+            break
+        q = robot.ik(x, np.clip(q + step, robot.q_lower, robot.q_upper))
+    return q
 
 
 def peak_speeds(traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:
