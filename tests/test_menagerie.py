@@ -2,9 +2,10 @@
 
 The arms are Menagerie's MJCF with the meshes removed and nothing else changed
 (tests/assets/menagerie, each file's header names its source): position servos (UR5e, Gen3,
-Lite 6, ViperX), general servos (Panda, iiwa, xArm7, Sawyer), servo damping (UR5e's 200),
-no torque limits (iiwa), continuous joints (Gen3), light wrists (ViperX, Lite 6, xArm7), grippers
-with joints, tendons and equality constraints (Panda, xArm7, ViperX), 6 and 7 DoF. No network:
+Lite 6, ViperX, SO-ARM100), general servos (Panda, iiwa, xArm7, Sawyer), servo damping (UR5e's
+200), no torque limits (iiwa), continuous joints (Gen3), light wrists (ViperX, Lite 6, xArm7,
+SO-ARM100), grippers with joints, tendons and equality constraints (Panda, xArm7, ViperX; the
+SO-ARM100's hinge jaw), 5, 6 and 7 DoF. No network:
 ``menagerie:NAME`` reads a checkout folder (MENAGERIE_ROOT) made from the same files.
 """
 
@@ -34,6 +35,7 @@ ARMS = {
     "lite6": ("ufactory_lite6", "attachment_site", []),
     "vx300s": ("trossen_vx300s", "pinch", []),
     "sawyer": ("rethink_robotics_sawyer", "attachment_site", []),
+    "so_arm100": ("trs_so_arm100", "Fixed_Jaw", []),
 }
 
 
