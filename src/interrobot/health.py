@@ -155,13 +155,19 @@ def run_health(
             f"{key}: not learned: the error never stays below {MAX_THRESHOLD_FRACTION:g} × the "
             f"PID-only error ({pid_only_error * 1e3:.2f} mm) within {len(errors)} trials"
         )
-    warn = out["warnings"].append
+    out["far_query_fraction"] = float(np.mean(queries > reach)) if len(queries) else 0.0
+    out["warnings"] += _warnings(key, records, ff_peaks, queries, reach, map_nmse)
+    return out
+
+
+def _warnings(key, records, ff_peaks, queries, reach, map_nmse) -> list[str]:
+    out: list[str] = []
+    warn = out.append
     zero = [i + 1 for i, p in enumerate(ff_peaks) if p <= FF_ZERO]
     if zero:
         warn(f"{key}: the feed-forward was ≈ 0 for the whole of trials {zero}: the learner "
              "predicted nothing there (PID alone)")
     far = float(np.mean(queries > reach)) if len(queries) else 0.0
-    out["far_query_fraction"] = far
     if far > FAR_FRACTION:
         warn(f"{key}: {far:.0%} of the last trial's queries lie more than the learner's reach "
              f"({reach:.2f} input units) from every sample it was trained on (median distance "

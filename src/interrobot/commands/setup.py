@@ -13,6 +13,7 @@ MENAGERIE = "menagerie:"
 
 
 def add_parser(sub) -> None:
+    """The parser (over 60 lines: one statement per option, each with its help)."""
     p = sub.add_parser(
         "setup",
         help="write a robot card (TOML) for your own MJCF arm, choosing home, stars and gains; "
@@ -210,11 +211,10 @@ def write(args: argparse.Namespace) -> int:
 
 def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
     """The Robot of the arm as published, with what setup does to it printed and recorded."""
-    import mujoco
     import numpy as np
 
     from interrobot.robots import autosetup
-    from interrobot.robots.adapt import angle_unit, apply_overrides, arm_model
+    from interrobot.robots.adapt import angle_unit, arm_model
     from interrobot.robots.mjcf import collect_assets, servo_actuators
     from interrobot.robots.robot import Robot
     from interrobot.robots.spec import PIDGains
@@ -235,23 +235,7 @@ def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
             "and friction kept"
         )
         print(why["convert_actuators"][len("automatic: ") :])
-    free = [j for j in range(m.njnt) if not m.jnt_limited[j]]
-    if free:
-        home = _key_home(m)
-        ranges = {
-            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): [
-                round(float(home[j] - args.continuous_range), 4),
-                round(float(home[j] + args.continuous_range), 4),
-            ]
-            for j in free
-        }
-        apply_overrides(m, joint_ranges=[(k, *v) for k, v in ranges.items()], robot=name)
-        fields["joint_ranges"] = ranges
-        why["joint_ranges"] = (
-            f"automatic: joints {list(ranges)} have no range (continuous); IK needs one: home ± "
-            f"{args.continuous_range:.4g} rad (--continuous-range)"
-        )
-        print(f"{why['joint_ranges'][len('automatic: '):]}: {ranges}")
+    _continuous_ranges(m, args.continuous_range, name, fields, why)
     limits = None if args.torque_limits is None else np.array(args.torque_limits)
     if limits is not None and len(limits) == 1:
         limits = float(limits[0])
@@ -276,6 +260,32 @@ def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
     src = "--torque-limits" if limits is not None else "read from the MJCF's actuators"
     print(f"torque limits {robot.torque_limits.tolist()} N·m: {src}")
     return robot
+
+
+def _continuous_ranges(m, half: float, name: str, fields: dict, why: dict) -> None:
+    """Joints without a range get home ± ``half`` (in the model, the card and printed)."""
+    import mujoco
+
+    from interrobot.robots.adapt import apply_overrides
+
+    free = [j for j in range(m.njnt) if not m.jnt_limited[j]]
+    if not free:
+        return
+    home = _key_home(m)
+    ranges = {
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): [
+            round(float(home[j] - half), 4),
+            round(float(home[j] + half), 4),
+        ]
+        for j in free
+    }
+    apply_overrides(m, joint_ranges=[(k, *v) for k, v in ranges.items()], robot=name)
+    fields["joint_ranges"] = ranges
+    why["joint_ranges"] = (
+        f"automatic: joints {list(ranges)} have no range (continuous); IK needs one: home ± "
+        f"{half:.4g} rad (--continuous-range)"
+    )
+    print(f"{why['joint_ranges'][len('automatic: '):]}: {ranges}")
 
 
 def _key_home(m):

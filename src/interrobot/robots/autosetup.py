@@ -232,8 +232,9 @@ def choose_stars(robot) -> Choice:
         if found is None:
             raise UnreachableTargetError(
                 f"{robot.name}: no placement of star {key} near the paper's (reach "
-                f"{reach:.3f} m) is reachable with margin ({first_miss}); give the stars in the "
-                "card"
+                f"{reach:.3f} m) is reachable with margin ({first_miss}); write [stars.{key}] "
+                "into a card (docs/usage.md, 'The card') and check it with 'interrobot setup "
+                "CARD.toml'"
             )
         stars[key] = found[0]
         whys.append(_star_why(key, found, shoulder, reach, first_miss))

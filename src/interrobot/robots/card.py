@@ -129,6 +129,8 @@ def load_card(path: str | os.PathLike) -> RobotSpec:
 
 
 def _parse(path: str, raw: bytes) -> RobotSpec:
+    """The spec of a card's text (over 60 lines: the card's keys in the order they depend on
+    each other: the model, then the robot, home, stars, gains, learner)."""
     from interrobot.robots import autosetup
     from interrobot.robots.adapt import apply_overrides, arm_model
     from interrobot.robots.mjcf import collect_assets
