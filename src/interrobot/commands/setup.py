@@ -183,6 +183,10 @@ def write(args: argparse.Namespace) -> int:
     for part in stars.why.split("; "):
         print(part)
     trajs = autosetup.star_trajectories(robot, stars.value)
+    touching = autosetup.contacts_along(robot, trajs)
+    if touching:
+        print(f"WARNING: geoms {touching} touch along the stars (contact forces are not part of "
+              "the inverse dynamics a learner learns): move the stars in the card")
     damping = autosetup.servo_damping(robot, trajs, keep=args.keep_damping)
     print(damping.why)
     if damping.value is not None:
@@ -388,6 +392,9 @@ def recheck(path: str) -> int:
           f"{robot.torque_limits.tolist()} N·m")
     trajs = autosetup.star_trajectories(robot, spec.stars)
     problems = []
+    touching = autosetup.contacts_along(robot, {k: trajs[k] for k in ("1", "2")})
+    if touching:
+        problems.append(f"geoms {touching} touch along the stars: move the stars")
     damping = autosetup.servo_damping(robot, {k: trajs[k] for k in ("1", "2")})
     if damping.value is not None:
         problems.append(

@@ -281,6 +281,21 @@ def star_trajectories(robot, stars: dict) -> dict:
     return {k: joint_trajectory(robot, star_path(s)) for k, s in stars.items()}
 
 
+def contacts_along(robot, trajs: dict) -> list[str]:
+    """Geom pairs in contact anywhere along the stars' desired paths (every 5th sample): the
+    tasks are free-space tracking, and a contact is a force no learner is shown."""
+    k = mujoco.MjData(robot.model)
+    pairs: set[str] = set()
+    name = robot.model.geom
+    for traj in trajs.values():
+        for q in traj.q[::5]:
+            k.qpos[:] = q
+            mujoco.mj_forward(robot.model, k)
+            for c in k.contact[: k.ncon]:
+                pairs.add(f"{name(c.geom1).name or c.geom1}-{name(c.geom2).name or c.geom2}")
+    return sorted(pairs)
+
+
 def servo_damping(robot, trajs: dict, keep: bool = False) -> Choice:
     """Joint damping that belongs to a position servo (module constant ``SERVO_DAMPING``):
     removed (its joints get 0), unless ``keep``. The value is the per-joint damping to use
