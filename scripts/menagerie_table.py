@@ -115,7 +115,7 @@ def arm_row(out: str, name: str) -> str:
         f"| {name} ({robot.n_dof}) | {did} | {two({s: f'{v:.2f}' for s, v in pid.items()})} | "
         f"{two({s: f'{v:.3f}' for s, v in oracle.items()})} | "
         f"{two({s: f'{v:.2f}' for s, v in e1.items()})} | "
-        f"{two({s: f'{v:.2f}' for s, v in e10.items()})} | 1/{1 / ratio:.0f} | "
+        f"{two({s: f'{v:.2f}' for s, v in e10.items()})} | 1/{1 / ratio:.1f} | "
         f"{t1:.2f} ({e1['1'] / t1:.1f}× better) |"
     )
 
