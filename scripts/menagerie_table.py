@@ -50,7 +50,8 @@ def _did(text: str, extra: list[str]) -> str:
     out = []
     m = re.search(r"joints (\[.*?\]) are not on the chain", text)
     if m:
-        out.append(f"locked {len(eval(m[1]))} gripper joints")  # noqa: S307 - our own output
+        n = len(eval(m[1]))  # noqa: S307 - our own output
+        out.append(f"locked {n} gripper joint{'s' if n > 1 else ''}")
     if "is a body: the end effector" in text:
         out.append("body as end effector")
     if "converted to torque motors" in text:

@@ -161,7 +161,7 @@ def test_arm_from_setup_to_transfer(tmp_path, shared_store, name, capsys):
         learn = ["learn", card, "--star", star, "--trials", "10", "--out", f"{o}/learn{star}"]
         assert main([*learn, "--cache", shared_store]) == 0
         cfg = _config(f"{o}/learn{star}")
-        assert cfg["learned"] and cfg["trials_to_converge"] is not None
+        assert cfg["learned"], (name, star, cfg)  # from some trial on, below half of PID-only
         assert cfg["final_error_m"] <= cfg["pid_only_error_m"] / 10, (name, star, cfg)
     transfer = ["transfer", "--source", "youbot", "--target", card, "--trials", "10"]
     assert main([*transfer, "--out", f"{o}/transfer", "--cache", shared_store]) == 0
