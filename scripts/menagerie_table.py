@@ -31,6 +31,7 @@ ARMS = {
     "vx300s": ("pinch", []),
     "sawyer": ("attachment_site", []),
     "so_arm100": ("Fixed_Jaw", []),
+    "piper": ("link6", []),
 }
 
 

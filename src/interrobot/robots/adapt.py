@@ -101,15 +101,20 @@ def arm_model(xml: str, assets=(), ee: str = "", *, robot: str = "robot") -> Arm
         InvalidModelError: The MJCF does not compile, or ``ee`` is neither a site nor a body.
     """
     m = load_model(xml, assets, source=f"MJCF of {robot!r}")
+    notes: list[str] = []
+    if np.any(m.body_gravcomp > 0):
+        notes.append(
+            "bodies with gravcomp: MuJoCo cancels their weight (as the real arm's own "
+            "controller would), kept: there is no gravity load to learn"
+        )
     body, is_site = _ee_body(m, ee, robot)
     if body < 0:
-        return ArmModel(m)
+        return ArmModel(m, notes)
     chain = _chain(m, body)
     off = [j for j in range(m.njnt) if int(m.jnt_bodyid[j]) not in chain]
     if not off and is_site:
-        return ArmModel(m)
+        return ArmModel(m, notes)
     spec = mujoco.MjSpec.from_string(xml, assets=dict(assets))
-    notes: list[str] = []
     locked = [_name(m, OBJ.mjOBJ_JOINT, j) for j in off]
     if off:
         _lock(spec, m, off, chain)
