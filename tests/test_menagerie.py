@@ -179,3 +179,23 @@ def test_arm_from_setup_to_transfer(tmp_path, shared_store, name, capsys):
     assert main([*transfer, "--out", f"{o}/transfer", "--cache", shared_store]) == 0
     t1 = _config(f"{o}/transfer")["first_trial_error_m"]
     assert t1 < _config(f"{o}/learn1")["first_trial_error_m"], name
+
+
+def test_a_keyframe_home_that_allows_no_star_gives_way(tmp_path, monkeypatch, capsys):
+    from interrobot.exceptions import UnreachableTargetError
+    from interrobot.robots import autosetup
+
+    real, calls = autosetup.choose_stars, []
+
+    def first_fails(robot):
+        calls.append(robot.home.copy())
+        if len(calls) == 1:
+            raise UnreachableTargetError("star 1 (a stand-in): out of reach")
+        return real(robot)
+
+    monkeypatch.setattr(autosetup, "choose_stars", first_fails)
+    code, card = _setup(tmp_path, "lite6")
+    out = capsys.readouterr().out
+    assert code == 0 and "the 'home' keyframe allows no star (star 1 (a stand-in)" in out
+    assert get_spec(card).home is not None and len(calls) == 2  # the card pins the new home
+    assert not np.allclose(calls[0], calls[1])

@@ -169,15 +169,7 @@ def write(args: argparse.Namespace) -> int:
     }
     why: dict[str, str] = {}
     robot = _arm(args, mjcf, name, fields, why)
-    if _has_home_key(robot):
-        print(f"home {robot.home.round(4).tolist()} rad: the MJCF's 'home' keyframe (kept there)")
-    else:
-        choice = autosetup.choose_home(robot)
-        robot.home = choice.value
-        fields["home"] = [float(v) for v in choice.value]
-        why["home"] = f"automatic: {choice.why}"
-        print(f"home {fields['home']} rad: {choice.why}")
-    stars = autosetup.choose_stars(robot)
+    stars = _home_and_stars(robot, fields, why)
     fields["stars"] = stars.value
     why["stars"] = f"automatic: {stars.why}"
     for part in stars.why.split("; "):
@@ -211,6 +203,30 @@ def write(args: argparse.Namespace) -> int:
     load_card(out)  # what was written loads back (and its stars pass the same checks)
     print(f"wrote {out}: use it wherever a robot name goes, e.g. 'interrobot track {out}'")
     return 0
+
+
+def _home_and_stars(robot, fields: dict, why: dict):
+    """The home (the MJCF's keyframe, else automatic) and the stars; a keyframe home from which
+    no star can be placed gives way to an automatic one, saying why."""
+    from interrobot.exceptions import UnreachableTargetError
+    from interrobot.robots import autosetup
+
+    def automatic(reason: str = "") -> None:
+        choice = autosetup.choose_home(robot)
+        robot.home = choice.value
+        fields["home"] = [float(v) for v in choice.value]
+        why["home"] = f"automatic: {reason}{choice.why}"
+        print(f"home {fields['home']} rad: {reason}{choice.why}")
+
+    if not _has_home_key(robot):
+        automatic()
+        return autosetup.choose_stars(robot)
+    print(f"home {robot.home.round(4).tolist()} rad: the MJCF's 'home' keyframe (kept there)")
+    try:
+        return autosetup.choose_stars(robot)
+    except UnreachableTargetError as exc:
+        automatic(f"the 'home' keyframe allows no star ({exc}); instead ")
+        return autosetup.choose_stars(robot)
 
 
 def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
