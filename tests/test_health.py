@@ -11,12 +11,12 @@ import shutil
 import numpy as np
 import pytest
 
-from interrobot.cli import main
-from interrobot.experiments.metrics import (
+from interrobot.analysis.metrics import (
     MAX_THRESHOLD_FRACTION,
     convergence_threshold,
     trials_to_converge,
 )
+from interrobot.cli import main
 from interrobot.health import run_health
 
 ASSETS = os.path.join(os.path.dirname(__file__), "assets")
@@ -77,7 +77,7 @@ def test_health_warnings_once_each():
     ok = run_health("k", np.r_[0.01, np.full(5, 0.0005)], 0.01,
                     [{"trial": i + 1, "time_at_limit": 0.0} for i in range(6)],
                     [0.3] * 6, np.full(840, 0.1), 0.43, map_nmse=0.4)
-    assert ok["learned"] and ok["warnings"] == [] and ok["converged_at"] == 2
+    assert ok["learned"] and ok["warnings"] == [] and ok["far_query_fraction"] == 0.0
 
 
 @pytest.fixture

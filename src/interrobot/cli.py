@@ -13,11 +13,13 @@ import argparse
 import importlib
 import sys
 
+from interrobot import studies
 from interrobot.commands import COMMANDS
 from interrobot.exceptions import InterrobotError
 
 
 def build_parser() -> argparse.ArgumentParser:
+    loaded = studies.load()  # the studies' experiments, initialisations and learners
     parser = argparse.ArgumentParser(
         prog="interrobot",
         description=(
@@ -36,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"interrobot.commands.{name}").add_parser(sub)
+    for study in loaded:  # a study's own commands (selection, diagnosis)
+        for command in getattr(importlib.import_module(study), "COMMANDS", ()):
+            command.add_parser(sub)
     return parser
 
 

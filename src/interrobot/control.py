@@ -13,8 +13,8 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from interrobot.exceptions import InvalidInputError, SimulationDivergedError
-from interrobot.storage import save_npz_atomic
+from interrobot.exceptions import CorruptFileError, InvalidInputError, SimulationDivergedError
+from interrobot.storage import load_npz_checked, save_npz_atomic
 from interrobot.trajectories import JointTrajectory
 
 
@@ -134,8 +134,6 @@ class TrialLog:
     @classmethod
     def load(cls, path: str | os.PathLike) -> TrialLog:
         """Read a log written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
-        from interrobot.exceptions import CorruptFileError
-        from interrobot.storage import load_npz_checked
 
         names = [f.name for f in fields(cls)]
         kw = load_npz_checked(path, names)
@@ -231,3 +229,11 @@ def run_trial(
         message=message,
     )
     return log, log.metrics(nonfinite)
+
+
+def feedforward_peak(log) -> float:
+    """Largest |τ_ff| / torque limit of a trial log (0 for a trial that never stepped)."""
+    k = log.n_done
+    if k == 0:
+        return 0.0
+    return float(np.max(np.abs(log.tau_ff[:k]) / log.torque_limits))

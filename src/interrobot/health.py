@@ -6,12 +6,11 @@ converged at once: ten trials at the PID-only error sit at their own median. Eve
 
 - ``pid_only_error_m``: the star's tracking error under PID alone (one trial, no feed-forward).
   The convergence threshold is never above ``MAX_THRESHOLD_FRACTION`` of it
-  (:func:`interrobot.experiments.metrics.convergence_threshold`), so a run that stays at the
+  (:func:`interrobot.analysis.metrics.convergence_threshold`), so a run that stays at the
   PID-only error is reported **not learned**, never converged.
-- ``learned``: from some trial on, every error is ≤ ``MAX_THRESHOLD_FRACTION`` × the PID-only
-  error; a run that is not gets a "not learned" warning.
-- ``threshold_m``, ``converged_at``: the run judged against its own plateau with that rule (a
-  scratch run's; other runs are judged against their scratch baseline by the run summary).
+- ``learned``: from some trial on, every error is ≤ ``LEARNED_FRACTION`` × the PID-only error;
+  a run that is not gets a "not learned" warning. (Convergence against a scratch baseline's
+  threshold is the analysis's: ``analysis.run_summary``.)
 - ``warnings``: one line each, at most once per run —
   the feed-forward was ≈ 0 for a whole trial (the learner predicted nothing);
   the desired states (the learner's queries) of the last trial lie far from every measured
@@ -26,17 +25,30 @@ issues each once), and ``learn``/``transfer`` print them from the record.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
+
+from interrobot.control import OracleFeedForward, run_trial
+from interrobot.robots import autosetup
+from interrobot.trajectories import input_scales
 
 __all__ = [
     "FAR_FRACTION",
+    "LEARNED_FRACTION",
     "assess",
+    "check_gains",
+    "describe_check",
+    "input_gap",
+    "learned",
     "pid_only_error",
     "FF_ZERO",
-    "feedforward_peak",
     "query_distances",
     "run_health",
 ]
 
+#: A run has learned when, from some trial on, every error is at most this fraction of the
+#: PID-only error; the convergence threshold is never above it
+#: (``analysis.metrics.MAX_THRESHOLD_FRACTION`` is this number).
+LEARNED_FRACTION = 0.5
 #: A trial's feed-forward counts as ≈ 0 when its largest |τ_ff| / torque limit is at most this.
 FF_ZERO = 1e-6
 #: Warn when more than this fraction of the last trial's queries are beyond the learner's reach
@@ -46,19 +58,9 @@ FAR_FRACTION = 0.5
 DEFAULT_REACH = float(np.sqrt(2.0 * np.log(10.0) / 25.0))
 
 
-def feedforward_peak(log) -> float:
-    """Largest |τ_ff| / torque limit of a trial log (0 for a trial that never stepped)."""
-    k = log.n_done
-    if k == 0:
-        return 0.0
-    return float(np.max(np.abs(log.tau_ff[:k]) / log.torque_limits))
-
-
 def query_distances(traj, X_seen: np.ndarray, norm_in: np.ndarray) -> np.ndarray:
     """Distance of each desired query (q_d, q̇_d, mean q̈_d) of a trial to the nearest of the
     samples ``X_seen`` (m, 3n), in the learner's input units (x / norm_in)."""
-    from scipy.spatial import cKDTree
-
     Xd = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
     if len(X_seen) == 0:
         return np.full(len(Xd), np.inf)
@@ -68,20 +70,16 @@ def query_distances(traj, X_seen: np.ndarray, norm_in: np.ndarray) -> np.ndarray
 
 
 def _reach(learner) -> float:
-    from interrobot.robots.autosetup import learner_reach
-
     D = getattr(learner, "init_D", None)
     w = getattr(learner, "w_gen", 0.1)
     if isinstance(D, int | float) and D > 0 and 0 < w < 1:
-        return learner_reach(float(D), float(w))
+        return autosetup.learner_reach(float(D), float(w))
     return DEFAULT_REACH
 
 
 def _norm_in(learner, traj) -> np.ndarray:
-    """The learner's input scales (its ``norm_in``), else the task's (``norm_in_for``)."""
-    from interrobot.learners.base import norm_in_for
-
-    base = norm_in_for(traj)
+    """The learner's input scales (its ``norm_in``), else the task's (``input_scales``)."""
+    base = input_scales(traj)
     n = getattr(learner, "norm_in", None)
     if n is None:
         return base
@@ -93,8 +91,6 @@ def _norm_in(learner, traj) -> np.ndarray:
 
 def pid_only_error(robot, traj) -> float:
     """Tracking error [m] of one trial of ``traj`` under PID alone."""
-    from interrobot.control import run_trial
-
     return float(run_trial(robot, traj, None, learn=False)[1].ee_rms)
 
 
@@ -112,6 +108,14 @@ def assess(robot, traj, learner, result, key: str, stats: dict | None = None) ->
         _reach(learner),
         (stats or {}).get("map_heldout_nmse"),
     )
+
+
+def learned(errors, pid_only_error: float) -> bool:
+    """Whether from some trial on every error is ≤ ``LEARNED_FRACTION`` × the PID-only error
+    (a NaN, diverged, trial counts as above)."""
+    e = np.asarray(errors, dtype=float)
+    ok = np.where(np.isfinite(e), e <= LEARNED_FRACTION * pid_only_error, False)
+    return bool(len(ok)) and bool(ok[-1])
 
 
 def run_health(
@@ -136,23 +140,12 @@ def run_health(
         reach: The learner's reach in its input units.
         map_nmse: The transfer map's held-out normalised MSE, if the run transferred.
     """
-    from interrobot.experiments.metrics import (
-        LAST_TRIALS,
-        MAX_THRESHOLD_FRACTION,
-        convergence_threshold,
-        trials_to_converge,
-    )
-
     errors = np.asarray(errors, dtype=float)
     out: dict = {"pid_only_error_m": float(pid_only_error), "warnings": []}
-    half = MAX_THRESHOLD_FRACTION * pid_only_error
-    out["learned"] = trials_to_converge(errors, half) is not None
-    if len(errors) >= LAST_TRIALS and np.all(np.isfinite(errors[-LAST_TRIALS:])):
-        theta = convergence_threshold(errors, pid_only=pid_only_error)
-        out.update(threshold_m=theta, converged_at=trials_to_converge(errors, theta))
+    out["learned"] = learned(errors, pid_only_error)
     if not out["learned"]:
         out["warnings"].append(
-            f"{key}: not learned: the error never stays below {MAX_THRESHOLD_FRACTION:g} × the "
+            f"{key}: not learned: the error never stays below {LEARNED_FRACTION:g} × the "
             f"PID-only error ({pid_only_error * 1e3:.2f} mm) within {len(errors)} trials"
         )
     out["far_query_fraction"] = float(np.mean(queries > reach)) if len(queries) else 0.0
@@ -182,3 +175,58 @@ def _warnings(key, records, ff_peaks, queries, reach, map_nmse) -> list[str]:
         warn(f"{key}: the transfer map's held-out normalised MSE is {map_nmse:.2f} > 1: worse "
              "than predicting the target's mean")
     return out
+
+
+def input_gap(log, traj) -> tuple[np.ndarray, np.ndarray]:
+    """Distance between each measured sample and the desired query of the same period, in the
+    learner's input units (x / norm_in, :func:`interrobot.trajectories.input_scales`): the norm
+    per sample (m,), and the median |gap| of each joint's angle (n,)."""
+    X, _ = log.samples()
+    k = len(X)
+    Xd = np.hstack([traj.q[:k], traj.qd[:k], traj.qdd_mean[:k]])
+    z = (X - Xd) / input_scales(traj)
+    n = traj.q.shape[1]
+    return np.linalg.norm(z, axis=1), np.median(np.abs(z[:, :n]), axis=0)
+
+
+def check_gains(robot, trajs: dict, reach: float) -> dict:
+    """A PID-only and an oracle trial on every star with the robot's gains.
+
+    Returns:
+        Per star key: ``pid`` and ``oracle`` (TrialMetrics), ``gap_median``/``gap_p95`` (the
+        PID-only :func:`input_gap` in learner units), ``joint_gap`` (n,), and overall ``ok``
+        (stable, within the torque limits) and ``within_reach`` (every star's median gap ≤
+        ``autosetup.REACH_LIMIT`` × reach).
+    """
+    out: dict = {"ok": True, "within_reach": True, "stars": {}}
+    for key, traj in trajs.items():
+        log, pid = run_trial(robot, traj, None, learn=False)
+        _, oracle = run_trial(robot, traj, OracleFeedForward(robot), learn=False)
+        gap, joint_gap = input_gap(log, traj)
+        star = {
+            "pid": pid,
+            "oracle": oracle,
+            "gap_median": float(np.median(gap)) if len(gap) else float("inf"),
+            "gap_p95": float(np.percentile(gap, 95)) if len(gap) else float("inf"),
+            "joint_gap": joint_gap,
+        }
+        out["stars"][key] = star
+        out["ok"] &= not (pid.diverged or oracle.diverged)
+        out["ok"] &= pid.peak_torque_ratio < 1.0 and oracle.peak_torque_ratio < 1.0
+        out["within_reach"] &= star["gap_median"] <= autosetup.REACH_LIMIT * reach
+    out["reach"] = reach
+    return out
+
+
+def describe_check(check: dict) -> list[str]:
+    """One line per star of :func:`check_gains`."""
+    r = check["reach"]
+    return [
+        f"star {k}: PID-only error {s['pid'].ee_rms * 1e3:.2f} mm (peak torque "
+        f"{s['pid'].peak_torque_ratio * 100:.0f}% of the limit), oracle feed-forward "
+        f"{s['oracle'].ee_rms * 1e3:.3f} mm ({s['oracle'].peak_torque_ratio * 100:.0f}%); "
+        f"measured-to-desired gap under PID alone median {s['gap_median']:.2f}, 95th percentile "
+        f"{s['gap_p95']:.2f} learner input units (reach {r:.2f}, limit "
+        f"{autosetup.REACH_LIMIT:g} × reach for the median)"
+        for k, s in check["stars"].items()
+    ]

@@ -18,8 +18,39 @@ from interrobot.exceptions import (
     InvalidInputError,
     InvalidParameterError,
     UnreachableTargetError,
+    VelocityLimitError,
+    VelocityLimitWarning,
 )
-from interrobot.robots.spec import StarSpec
+
+
+@dataclass(frozen=True)
+class StarSpec:
+    """A 'star' task: 7 straight rays from a centre, in a plane, tracked out and back.
+
+    center: Star centre in the robot's base frame [m], shape (3,).
+    rotation: Rotation matrix whose first two columns span the star's plane (its third column is
+        the plane normal), shape (3, 3).
+    ray_length: Length of every ray [m].
+    half_ray_time: Duration of one half ray (out, or back) [s].
+    n_rays: Number of rays, 2*pi*k/n_rays apart.
+    first_angle: Angle of the first ray in the plane [rad].
+    """
+
+    center: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]
+    ray_length: float
+    half_ray_time: float = 0.6
+    n_rays: int = 7
+    first_angle: float = 0.0
+
+    @property
+    def center_array(self) -> np.ndarray:
+        return np.asarray(self.center, dtype=float)
+
+    @property
+    def rotation_matrix(self) -> np.ndarray:
+        return np.asarray(self.rotation, dtype=float)
+
 
 
 def minimum_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -246,6 +277,24 @@ def _posture_start(robot, x: np.ndarray, q: np.ndarray, max_iter: int = 300) -> 
     return q
 
 
+def input_scales(traj: JointTrajectory) -> np.ndarray:
+    """The learners' input scales of a task (``learners.norm_in_for``): the range of each input
+    (q, q̇, q̈) over the desired trajectory, shape (3n,).
+
+    The task is known before learning, so its range is the "expected range of each input" that
+    the LWPR documentation advises. Inputs that barely move (a joint a planar task leaves still)
+    get a tenth of their group's mean range instead, so they are not blown up.
+    """
+    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
+    span = X.max(axis=0) - X.min(axis=0)
+    n = traj.q.shape[1]
+    out = np.empty_like(span)
+    for g in range(3):
+        s = span[g * n : (g + 1) * n]
+        out[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
+    return out
+
+
 def peak_speeds(traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:
     """Peak desired |q̇| per joint [rad/s] and when it occurs [s], each (n,), from the spline
     sampled at 4x the control rate (a peak between control samples counts too)."""
@@ -275,7 +324,6 @@ def check_speed(robot, traj: JointTrajectory, *, what: str = "trajectory", stric
     """
     import warnings
 
-    from interrobot.exceptions import VelocityLimitError, VelocityLimitWarning
 
     peak, when = peak_speeds(traj)
     limits = np.asarray(robot.velocity_limits, dtype=float)

@@ -6,101 +6,39 @@ import argparse
 import contextlib
 import errno
 import os
-import re
 import shutil
 import sys
-from collections.abc import Callable
 
+from interrobot.analysis.metrics import LAST_TRIALS
+from interrobot.analysis.run_summary import describe, render_run_video, write_run_outputs
+
+# -- argument types (interrobot.arguments: the studies' commands use them too) -------------------
+# Re-exported: every command reads them from here.
+from interrobot.arguments import (  # noqa: E402, F401
+    MAX_SEED,
+    MAX_SEEDS,
+    format_seeds,
+    int_in,
+    latent_dim_type,
+    seed_type,
+    seeds_type,
+    source_trials_type,
+    trials_type,
+    workers_type,
+)
+from interrobot.engine.interrupts import parse_dask_address
+from interrobot.engine.runs import compile_learner_kernels, run
+from interrobot.engine.spec import BASELINE, PAPER_LEARNER
+from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
+from interrobot.learners import LEARNERS
+from interrobot.learners.base import canonical_learner
 from interrobot.storage import atomic_path
-
-# -- argument types: each refuses a bad value in argparse's one-line usage error -----------------
-
-#: Largest seed (numpy's SeedSequence takes any, but a seed goes into run keys and file names).
-MAX_SEED = 2**32 - 1
-#: Most seeds ``reproduce --seeds`` runs (a grid of this many seeds is still a list in memory).
-MAX_SEEDS = 10_000
-_INT = re.compile(r"[+-]?\d{1,30}")  # longer digit strings are refused before int() sees them
-
-
-def _whole(text: str, what: str) -> int:
-    text = text.strip()
-    if not _INT.fullmatch(text):
-        raise argparse.ArgumentTypeError(f"{what} must be a whole number, got {text!r}")
-    return int(text)
-
-
-def int_in(lo: int, hi: int | None, what: str = "the value") -> Callable[[str], int]:
-    """An argparse ``type=`` for a whole number in ``[lo, hi]`` (``hi`` None: no upper bound
-    but ``10**30``); the error names the value and the range."""
-
-    def parse(text: str) -> int:
-        v = _whole(text, what)
-        if v < lo or (hi is not None and v > hi):
-            rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-            raise argparse.ArgumentTypeError(f"{what} must be in {rng}, got {text.strip()}")
-        return v
-
-    parse.__name__ = what  # argparse names the type in some messages
-    return parse
-
-
-seed_type = int_in(0, MAX_SEED, "a seed")
-trials_type = int_in(5, 10_000, "the number of trials")
-source_trials_type = int_in(1, 10_000, "the number of source trials")
-latent_dim_type = int_in(1, 10_000, "the latent dimension")
-workers_type = int_in(1, 256, "the number of workers")
-
-
-def seeds_type(text: str) -> tuple[int, ...]:
-    """``--seeds``: a count ``N`` (seeds 0..N-1), a range ``A-B`` (inclusive) or a list
-    ``A,B,...``; at most :data:`MAX_SEEDS` seeds, each in [0, MAX_SEED], no repeats."""
-    text = text.strip()
-    what = repr(text)
-    expected = "a count N (seeds 0..N-1), a range A-B or a list A,B,..."
-    if re.fullmatch(r"\d{1,30}", text):
-        n = int(text)
-        if not 1 <= n <= MAX_SEEDS:
-            raise argparse.ArgumentTypeError(
-                f"{what}: a count of seeds must be in [1, {MAX_SEEDS}], got {n}"
-            )
-        return tuple(range(n))
-    m = re.fullmatch(r"(\d{1,30})\s*-\s*(\d{1,30})", text)
-    if m:
-        a, b = int(m[1]), int(m[2])
-        if a > b or b > MAX_SEED:
-            raise argparse.ArgumentTypeError(
-                f"{what}: a range A-B needs 0 <= A <= B <= {MAX_SEED}, got {a}-{b}"
-            )
-        if b - a + 1 > MAX_SEEDS:
-            raise argparse.ArgumentTypeError(
-                f"{what}: at most {MAX_SEEDS} seeds, the range has {b - a + 1}"
-            )
-        return tuple(range(a, b + 1))
-    if "," in text:
-        parts = [p.strip() for p in text.split(",")]
-        if not all(re.fullmatch(r"\d{1,30}", p) for p in parts):
-            raise argparse.ArgumentTypeError(f"{what}: {expected}")
-        seeds = [int(p) for p in parts]
-        if len(seeds) > MAX_SEEDS or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
-            raise argparse.ArgumentTypeError(
-                f"{what}: a list needs distinct seeds in [0, {MAX_SEED}], at most {MAX_SEEDS}"
-            )
-        return tuple(seeds)
-    raise argparse.ArgumentTypeError(f"{what}: {expected}")
-
-
-def format_seeds(seeds: tuple[int, ...]) -> str:
-    """``0-4`` for a contiguous run of seeds, else the list ``3, 7``."""
-    if len(seeds) > 2 and list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
-        return f"{seeds[0]}-{seeds[-1]}"
-    return ", ".join(str(s) for s in seeds)
 
 
 def dask_type(text: str) -> str:
-    """``--dask``: parsed by :func:`interrobot.experiments.runner.parse_dask_address` (the
+    """``--dask``: parsed by :func:`interrobot.engine.runner.parse_dask_address` (the
     address is kept as given; the runner parses it again)."""
-    from interrobot.experiments.interrupts import parse_dask_address
 
     try:
         parse_dask_address(text)
@@ -195,15 +133,13 @@ def add_star(p: argparse.ArgumentParser) -> None:
 
 
 def add_learning(p: argparse.ArgumentParser) -> None:
-    from interrobot.learners import LEARNERS
-
     p.add_argument(
         "--trials", type=trials_type, default=30, help="online trials, 5-10000 (default 30)"
     )
     p.add_argument(
         "--learner",
         type=learner_type,
-        default="lwpr",
+        default=PAPER_LEARNER,
         metavar="NAME[:param=value,...]",
         help="; ".join(f"{n}: {LEARNERS.get(n).description}" for n in LEARNERS.names())
         + ". NAME:param=value,... changes default settings (e.g. lgp:w_gen=0.7)",
@@ -213,8 +149,6 @@ def add_learning(p: argparse.ArgumentParser) -> None:
 def learner_type(text: str) -> str:
     """An argparse ``type=`` for a registered learner or a variant ``NAME:param=value,...``
     (its setting names are checked when the learner is built, before any work)."""
-    from interrobot.learners import LEARNERS
-    from interrobot.learners.base import canonical_learner
 
     try:
         LEARNERS.get(text)
@@ -258,8 +192,6 @@ def add_seed_out(p: argparse.ArgumentParser, default_out: str) -> None:
 
 
 def check_trials(args: argparse.Namespace) -> None:
-    from interrobot.experiments.metrics import LAST_TRIALS
-
     if not LAST_TRIALS <= args.trials <= 10_000:
         raise InvalidParameterError(
             f"--trials must be in [{LAST_TRIALS}, 10000], got {args.trials}: the convergence "
@@ -292,7 +224,6 @@ def warm_up_learners(names) -> None:
     Once per learner and process."""
     import threading
 
-    from interrobot.learning import compile_learner_kernels
 
     names = [n for n in dict.fromkeys(names) if n not in _WARMED]
     if not names:
@@ -316,7 +247,6 @@ def warm_up_learners(names) -> None:
 
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
     """A run (or its stored record) with a progress bar over its trials."""
-    from interrobot.experiments.runs import run
 
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
@@ -345,11 +275,6 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     ``extra_fn(store, record) -> dict`` adds fields to config.json. With ``args.video`` (a panel
     size) also first_last.mp4, the first and the last trial side by side.
     """
-    from interrobot.commands.render import parse_size
-    from interrobot.experiments.run_summary import describe, write_run_outputs
-    from interrobot.experiments.runs import BASELINE
-    from interrobot.experiments.store import Store
-    from interrobot.learners import LEARNERS
 
     prepare_out(args.out)
     prepare_out(args.cache, "--cache")
@@ -378,8 +303,18 @@ def learn_and_report(args: argparse.Namespace, spec, desc: str, extra_fn=None) -
     print(describe(spec, summary))
     print(f"wrote {args.out}/metrics.csv, learning_curve.png, config.json, {file_name}")
     if video_size is not None:
-        from interrobot.experiments.run_summary import render_run_video
 
         info = render_run_video(store, spec, os.path.join(args.out, "first_last.mp4"), video_size)
         print(f"wrote {info.path} ({info.n_frames} frames, {info.wall_time:.1f} s)")
     return summary
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> (640, 480)."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InvalidParameterError(
+            f"--size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}"
+        ) from None
+    return w, h

@@ -7,7 +7,23 @@ import argparse
 import math
 import os
 
+import mujoco
+import numpy as np
+
+from interrobot import health
 from interrobot.commands._common import prepare_out_file
+from interrobot.exceptions import (
+    InterrobotError,
+    InvalidModelError,
+    InvalidParameterError,
+    UnreachableTargetError,
+)
+from interrobot.robots import autosetup, get_spec, load_robot
+from interrobot.robots.adapt import angle_unit, apply_overrides, arm_model
+from interrobot.robots.card import is_card, load_card, write_card
+from interrobot.robots.mjcf import collect_assets, servo_actuators
+from interrobot.robots.robot import Robot
+from interrobot.robots.spec import PIDGains
 
 MENAGERIE = "menagerie:"
 
@@ -95,8 +111,6 @@ def _limits_type(text: str) -> tuple[float, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from interrobot.robots.card import is_card
-
     if is_card(args.mjcf):
         return recheck(args.mjcf)
     return write(args)
@@ -105,8 +119,6 @@ def run(args: argparse.Namespace) -> int:
 def menagerie_path(name: str) -> str:
     """The MJCF file of Menagerie arm ``name``: through the ``mujoco-menagerie`` package, which
     downloads the model on first use (or reads the checkout named by ``MENAGERIE_ROOT``)."""
-    from interrobot.exceptions import InvalidParameterError
-
     try:
         import mujoco_menagerie as mm
     except ImportError:
@@ -123,8 +135,6 @@ def menagerie_path(name: str) -> str:
 
 def _source(args) -> tuple[str, str]:
     """(MJCF path, default card path)."""
-    from interrobot.exceptions import InvalidModelError
-
     if args.mjcf.startswith(MENAGERIE):
         name = args.mjcf[len(MENAGERIE) :]
         path = menagerie_path(name)
@@ -137,10 +147,6 @@ def _source(args) -> tuple[str, str]:
 def write(args: argparse.Namespace) -> int:
     """Write the card, printing each automatic choice and its check (over 60 lines: the choices
     are printed in the order they are made, each beside the step that makes it)."""
-    from interrobot.exceptions import InvalidParameterError
-    from interrobot.robots import autosetup
-    from interrobot.robots.card import load_card, write_card
-
     if not args.ee_site:
         raise InvalidParameterError("--ee-site is required: the end effector's site or body")
     mjcf, default_out = _source(args)
@@ -208,9 +214,6 @@ def write(args: argparse.Namespace) -> int:
 def _home_and_stars(robot, fields: dict, why: dict):
     """The home (the MJCF's keyframe, else automatic) and the stars; a keyframe home from which
     no star can be placed gives way to an automatic one, saying why."""
-    from interrobot.exceptions import UnreachableTargetError
-    from interrobot.robots import autosetup
-
     def automatic(reason: str = "") -> None:
         choice = autosetup.choose_home(robot)
         robot.home = choice.value
@@ -231,14 +234,6 @@ def _home_and_stars(robot, fields: dict, why: dict):
 
 def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
     """The Robot of the arm as published, with what setup does to it printed and recorded."""
-    import numpy as np
-
-    from interrobot.robots import autosetup
-    from interrobot.robots.adapt import angle_unit, arm_model
-    from interrobot.robots.mjcf import collect_assets, servo_actuators
-    from interrobot.robots.robot import Robot
-    from interrobot.robots.spec import PIDGains
-
     with open(mjcf, encoding="utf-8") as f:
         xml = f.read()
     arm = arm_model(xml, collect_assets(mjcf), args.ee_site, robot=name)
@@ -284,10 +279,6 @@ def _arm(args, mjcf: str, name: str, fields: dict, why: dict):
 
 def _continuous_ranges(m, half: float, name: str, fields: dict, why: dict) -> None:
     """Joints without a range get home ± ``half`` (in the model, the card and printed)."""
-    import mujoco
-
-    from interrobot.robots.adapt import apply_overrides
-
     free = [j for j in range(m.njnt) if not m.jnt_limited[j]]
     if not free:
         return
@@ -309,8 +300,6 @@ def _continuous_ranges(m, half: float, name: str, fields: dict, why: dict) -> No
 
 
 def _key_home(m):
-    import mujoco
-
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     return m.key_qpos[key] if key >= 0 else m.qpos0
 
@@ -318,10 +307,6 @@ def _key_home(m):
 def _check_degrees(m, unit: str, name: str) -> None:
     """A model in degrees is fine (MuJoCo converts its ranges to radians); one in degrees whose
     ranges were written in radians (every one within ±2π "degrees") is refused."""
-    import numpy as np
-
-    from interrobot.exceptions import InvalidModelError
-
     if unit != "degree":
         return
     limited = m.jnt_limited.astype(bool)
@@ -339,8 +324,6 @@ def _check_degrees(m, unit: str, name: str) -> None:
 
 
 def _has_home_key(robot) -> bool:
-    import mujoco
-
     return mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_KEY, "home") >= 0
 
 
@@ -353,19 +336,14 @@ def _gains(robot, trajs: dict, omega: float, hint: str = ""):
     (ω × 0.7, boosts halved) while a trial is unstable or at the torque limit; raised (P × 4 on
     the joints whose angle gap is largest) while the measured states stay out of the learner's
     reach. Returns the choice and one line per star."""
-    import numpy as np
-
-    from interrobot.exceptions import InterrobotError
-    from interrobot.robots import autosetup
-
     reach = autosetup.learner_reach(autosetup.choose_lwpr(robot.n_dof).value[0])
     boost = np.ones(robot.n_dof)
     last_ok = None
     for _attempt in range(MAX_ATTEMPTS):
         choice = autosetup.choose_pid(robot, omega, trajs=trajs, boost=boost)
         robot.set_gains(choice.value)
-        check = autosetup.check_gains(robot, trajs, reach)
-        lines = autosetup.describe_check(check)
+        check = health.check_gains(robot, trajs, reach)
+        lines = health.describe_check(check)
         if not check["ok"]:
             print(f"  ω = {omega:g} rad/s, boosts {boost.tolist()}: unstable or at the torque "
                   f"limit ({'; '.join(lines)})")
@@ -400,8 +378,6 @@ def _gains(robot, trajs: dict, omega: float, hint: str = ""):
 
 def recheck(path: str) -> int:
     """``setup CARD.toml``: the card's arm through setup's checks, printed; 1 if one fails."""
-    from interrobot.robots import autosetup, get_spec, load_robot
-
     spec = get_spec(path)  # the card's own checks: keys, model, stars with margin
     robot = load_robot(path)
     print(f"{spec.name}: {robot.n_dof} hinge joints {robot.joint_names}, torque limits "
@@ -418,8 +394,8 @@ def recheck(path: str) -> int:
             f"{list(damping.value)} in the card, or keep it knowingly"
         )
     reach = autosetup.learner_reach(spec.lwpr_init_D)
-    check = autosetup.check_gains(robot, {k: trajs[k] for k in ("1", "2")}, reach)
-    for line in autosetup.describe_check(check):
+    check = health.check_gains(robot, {k: trajs[k] for k in ("1", "2")}, reach)
+    for line in health.describe_check(check):
         print(line)
     if not check["ok"]:
         problems.append("a PID-only or oracle trial diverged or reached the torque limit")

@@ -20,7 +20,9 @@ import mujoco
 import numpy as np
 
 from interrobot.exceptions import UnreachableTargetError
+from interrobot.robots.registry import plane_rotation
 from interrobot.robots.spec import PIDGains, StarSpec
+from interrobot.trajectories import input_scales, joint_trajectory, star_path
 
 #: Star placement relative to the shoulder, in units of reach (see the module docstring).
 RAY_FRACTION = 0.16
@@ -164,7 +166,6 @@ def check_star(robot, star: StarSpec, key: str = "", reach: float | None = None)
         UnreachableTargetError: A point is out of reach, below the base or too close to a limit
             or a singularity.
     """
-    from interrobot.trajectories import star_path
 
     if reach is None:
         reach = shoulder_and_reach(robot)[1]
@@ -202,7 +203,6 @@ def choose_stars(robot) -> Choice:
     """Two 7-ray stars placed on the arm as the paper's are on theirs (module docstring), each
     moved in or out, then up, and shrunk until IK reaches every point with margin and above the
     base (:func:`check_star`); a star not at its nominal place says why."""
-    from interrobot.robots.registry import plane_rotation
 
     shoulder, reach = shoulder_and_reach(robot)
     frame = _frame(robot, shoulder, reach, robot.home)
@@ -276,8 +276,6 @@ def mass_matrix(robot, q: np.ndarray) -> np.ndarray:
 
 def star_trajectories(robot, stars: dict) -> dict:
     """The joint trajectory of every star, by key."""
-    from interrobot.trajectories import joint_trajectory, star_path
-
     return {k: joint_trajectory(robot, star_path(s)) for k, s in stars.items()}
 
 
@@ -333,8 +331,6 @@ def choose_pid(
     setup's check); D = 2 ζ √(P m_j) less the joint's own damping; I = 1e-4 P (the paper's youbot
     ratio). P is capped so that a ``SATURATION_ERROR`` rad error stays within the torque limit
     and the closed loop stays stable at the physics step (ω ≤ ``OMEGA_STEP`` / step)."""
-    from interrobot.learners.base import norm_in_for
-
     n = robot.n_dof
     m = np.diag(mass_matrix(robot, robot.home))
     p = m * omega**2
@@ -342,7 +338,7 @@ def choose_pid(
     if trajs:
         span = np.full(n, np.inf)
         for traj in trajs.values():
-            span = np.minimum(span, norm_in_for(traj)[:n])
+            span = np.minimum(span, input_scales(traj)[:n])
             for q, qd, qdd in zip(traj.q[:-1:5], traj.qd[:-1:5], traj.qdd_mean[::5], strict=True):
                 load = np.maximum(load, np.abs(robot.inverse_dynamics(q, qd, qdd)))
         p = np.maximum(p, load / (REACH_FRACTION * span))
@@ -380,65 +376,6 @@ def learner_reach(init_D: float, w_gen: float = 0.1) -> float:
     """Distance [learner input units] at which a receptive field of ``init_D`` (r·I) activates
     at ``w_gen``, beyond which LWPR makes a new, empty one: √(2 ln(1/w_gen) / r)."""
     return float(np.sqrt(2.0 * np.log(1.0 / w_gen) / init_D))
-
-
-def input_gap(log, traj) -> tuple[np.ndarray, np.ndarray]:
-    """Distance between each measured sample and the desired query of the same period, in the
-    learner's input units (x / norm_in, :func:`interrobot.learners.base.norm_in_for`): the norm
-    per sample (m,), and the median |gap| of each joint's angle (n,)."""
-    from interrobot.learners.base import norm_in_for
-
-    X, _ = log.samples()
-    k = len(X)
-    Xd = np.hstack([traj.q[:k], traj.qd[:k], traj.qdd_mean[:k]])
-    z = (X - Xd) / norm_in_for(traj)
-    n = traj.q.shape[1]
-    return np.linalg.norm(z, axis=1), np.median(np.abs(z[:, :n]), axis=0)
-
-
-def check_gains(robot, trajs: dict, reach: float) -> dict:
-    """A PID-only and an oracle trial on every star with the robot's gains.
-
-    Returns:
-        Per star key: ``pid`` and ``oracle`` (TrialMetrics), ``gap_median``/``gap_p95`` (the
-        PID-only :func:`input_gap` in learner units), ``joint_gap`` (n,), and overall ``ok``
-        (stable, within the torque limits) and ``within_reach`` (every star's median gap ≤
-        ``REACH_LIMIT`` × reach).
-    """
-    from interrobot.control import OracleFeedForward, run_trial
-
-    out: dict = {"ok": True, "within_reach": True, "stars": {}}
-    for key, traj in trajs.items():
-        log, pid = run_trial(robot, traj, None, learn=False)
-        _, oracle = run_trial(robot, traj, OracleFeedForward(robot), learn=False)
-        gap, joint_gap = input_gap(log, traj)
-        star = {
-            "pid": pid,
-            "oracle": oracle,
-            "gap_median": float(np.median(gap)) if len(gap) else float("inf"),
-            "gap_p95": float(np.percentile(gap, 95)) if len(gap) else float("inf"),
-            "joint_gap": joint_gap,
-        }
-        out["stars"][key] = star
-        out["ok"] &= not (pid.diverged or oracle.diverged)
-        out["ok"] &= pid.peak_torque_ratio < 1.0 and oracle.peak_torque_ratio < 1.0
-        out["within_reach"] &= star["gap_median"] <= REACH_LIMIT * reach
-    out["reach"] = reach
-    return out
-
-
-def describe_check(check: dict) -> list[str]:
-    """One line per star of :func:`check_gains`."""
-    r = check["reach"]
-    return [
-        f"star {k}: PID-only error {s['pid'].ee_rms * 1e3:.2f} mm (peak torque "
-        f"{s['pid'].peak_torque_ratio * 100:.0f}% of the limit), oracle feed-forward "
-        f"{s['oracle'].ee_rms * 1e3:.3f} mm ({s['oracle'].peak_torque_ratio * 100:.0f}%); "
-        f"measured-to-desired gap under PID alone median {s['gap_median']:.2f}, 95th percentile "
-        f"{s['gap_p95']:.2f} learner input units (reach {r:.2f}, limit {REACH_LIMIT:g} × reach "
-        f"for the median)"
-        for k, s in check["stars"].items()
-    ]
 
 
 #: IK null-space posture weight of arms redundant for position (more than 3 joints).

@@ -46,7 +46,13 @@ from typing import Any
 import numpy as np
 
 from interrobot.exceptions import InvalidModelError, InvalidParameterError
+from interrobot.robots import autosetup
+from interrobot.robots.adapt import apply_overrides, arm_model
+from interrobot.robots.mjcf import collect_assets
+from interrobot.robots.registry import plane_rotation
+from interrobot.robots.robot import Robot
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
+from interrobot.storage import atomic_path
 
 __all__ = [
     "CARD_KEYS",
@@ -131,11 +137,6 @@ def load_card(path: str | os.PathLike) -> RobotSpec:
 def _parse(path: str, raw: bytes) -> RobotSpec:
     """The spec of a card's text (over 60 lines: the card's keys in the order they depend on
     each other: the model, then the robot, home, stars, gains, learner)."""
-    from interrobot.robots import autosetup
-    from interrobot.robots.adapt import apply_overrides, arm_model
-    from interrobot.robots.mjcf import collect_assets
-    from interrobot.robots.robot import Robot
-
     where = f"robot card {path!r}"
     try:
         card = tomllib.loads(raw.decode("utf-8"))
@@ -306,8 +307,6 @@ def _pid(table, n: int, where: str) -> PIDGains:
 
 
 def _stars(table, where: str) -> dict[str, StarSpec]:
-    from interrobot.robots.registry import plane_rotation
-
     _check_type(table, dict, "stars", where)
     out = {}
     for key, s in table.items():
@@ -349,7 +348,6 @@ def _fmt(v) -> str:
 def write_card(path: str | os.PathLike, fields: dict, why: dict[str, str] | None = None) -> None:
     """Write a robot card (TOML) atomically: top-level keys, then ``[pid]``, ``[lwpr]`` and
     ``[stars.N]`` tables, each preceded by its ``why`` line as a comment."""
-    from interrobot.storage import atomic_path
 
     why = why or {}
     lines = ["# interrobot robot card: edit freely (docs/usage.md, 'Your own arm')."]

@@ -23,6 +23,8 @@ from interrobot.exceptions import (
     SimulationDivergedError,
     UnreachableTargetError,
 )
+from interrobot.robots.adapt import apply_overrides, arm_model
+from interrobot.robots.mjcf import servo_actuators, torque_limits_from_model
 from interrobot.robots.spec import PIDGains, RobotSpec
 
 
@@ -179,8 +181,6 @@ class Robot:
         """Build a registry robot (see :mod:`interrobot.robots.registry`) or a card's robot
         (:mod:`interrobot.robots.card`; its model is rebuilt from the MJCF text it carries)."""
         if spec.mjcf_xml is not None:
-            from interrobot.robots.adapt import apply_overrides, arm_model
-
             model = arm_model(spec.mjcf_xml, spec.mjcf_assets, spec.ee_site, robot=spec.name).model
             apply_overrides(
                 model,
@@ -303,8 +303,6 @@ class Robot:
             )
 
     def _resolve_torque_limits(self, torque_limits) -> np.ndarray:
-        from interrobot.robots.mjcf import servo_actuators, torque_limits_from_model
-
         m = self.model
         if torque_limits is None:
             limits = torque_limits_from_model(m, self.name, self.convert_actuators)

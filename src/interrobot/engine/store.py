@@ -1,0 +1,327 @@
+"""Results on disk: the pieces runs share and every finished run, written atomically.
+
+A :class:`Store` keeps each robot's babbling for a seed, each scratch run's experience (the
+samples a transfer run maps), each run's first-trial log and each finished run's record. A rerun
+reuses them, and an interrupted one loses nothing finished: every file is written to a temporary
+name and renamed into place, the run record last (its presence means "finished").
+
+Everything read back is verified — checksum, schema, shapes, the trial count against the spec —
+and a file that fails is reported in one line (a :class:`CorruptStoreWarning`) and recomputed,
+never used (``docs/reliability.md``).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import re
+import time
+import warnings
+
+import numpy as np
+
+from interrobot.control import TrialLog
+from interrobot.engine.spec import BASELINE, RunSpec
+from interrobot.exceptions import CorruptFileError, StaleRunError
+from interrobot.learners import LEARNERS, declared_settings, make_learner
+from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, babbling_lines
+from interrobot.robots import load_robot, robot_key
+from interrobot.scenarios import star_key, star_spec, star_trajectory
+from interrobot.storage import json_text, load_npz_checked, read_record, save_npz_atomic
+
+
+class CorruptStoreWarning(UserWarning):
+    """A store file failed verification; it is recomputed."""
+
+
+#: A temporary file of :func:`interrobot.storage.atomic_path`: ``NAME.tmp-PID[SUFFIX]``.
+_TMP = re.compile(r"\.tmp-(\d+)")
+#: Seconds a temporary file of a dead process must be old before it is removed: on a shared
+#: file system a Dask worker on another host has a process id this host does not know, and its
+#: file is young while being written.
+STALE_TMP_AGE = 60.0
+# Stores already cleaned by this process (a worker opens one per task).
+_CLEANED: set[str] = set()
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this id exists on this host (``kill(pid, 0)``)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # exists but not ours, or not a valid id: leave it
+    return True
+
+
+def remove_stale_tmp(folder: str, min_age: float = STALE_TMP_AGE) -> list[str]:
+    """Remove the temporary files (``*.tmp-PID*``) in ``folder`` of processes that are gone
+    (left by a worker killed while writing), at least ``min_age`` s old; returns their paths."""
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    now = time.time()
+    for name in names:
+        m = _TMP.search(name)
+        if m is None or pid_alive(int(m[1])):
+            continue
+        path = os.path.join(folder, name)
+        try:
+            if now - os.lstat(path).st_mtime >= min_age and not os.path.isdir(path):
+                os.remove(path)
+                removed.append(path)
+        except OSError:
+            pass  # gone already, or not ours to remove
+    return removed
+
+
+#: Fields every trial row of a run record has (numbers).
+TRIAL_FIELDS = ("ee_rms", "joint_rms", "peak_torque_ratio", "wall_time")
+
+
+class Store:
+    """Results on disk under ``root``: pieces in ``cache/``, finished runs in ``runs/``, first-trial
+    logs in ``logs/``."""
+
+    def __init__(self, root: str | os.PathLike) -> None:
+        # Folders are made by the first write, so a command refused before any work leaves none.
+        self.root = os.fspath(root)
+        self._reported: set[str] = set()
+        key = os.path.abspath(self.root)
+        if key not in _CLEANED:  # once per process: temporary files of killed workers
+            _CLEANED.add(key)
+            for sub in ("cache", "runs", "logs", "learners"):
+                remove_stale_tmp(self.path(sub))
+
+    def _corrupt(self, path: str, why: str) -> None:
+        """Report a file that failed verification once, and move it aside (it is recomputed)."""
+        if path not in self._reported:
+            self._reported.add(path)
+            warnings.warn(f"{why}; recomputing it", CorruptStoreWarning, stacklevel=3)
+        try:
+            os.replace(path, path + ".corrupt")
+        except OSError:
+            pass
+
+    def path(self, *parts: str) -> str:
+        return os.path.join(self.root, *parts)
+
+    # -- babbling -------------------------------------------------------------------------
+    def babbling_path(self, robot: str, seed: int, planar: bool = False) -> str:
+        name = robot_key(robot)  # a card: its name and content hash
+        return self.path("cache", f"babble_{'planar_' if planar else ''}{name}_seed{seed}.npz")
+
+    def babbling(self, robot: str, seed: int, planar: bool = False) -> BabblingData:
+        """Motor babbling of ``robot`` near both stars. The lines depend on the seed only, drawn
+        in star coordinates, so two robots with the same seed babble corresponding lines: their
+        samples with equal index are the correspondences (kinematic retargeting)."""
+        path = self.babbling_path(robot, seed, planar)
+        if os.path.exists(path):
+            try:
+                return BabblingData.load(path)
+            except CorruptFileError as exc:
+                self._corrupt(path, str(exc))
+        rng = np.random.default_rng([seed, 0xBABB1E])
+        stars = [star_spec(robot, star_key(robot, s, planar)) for s in ("1", "2")]
+        lines = babbling_lines(stars, rng, n_lines=BABBLE_LINES, planar=planar)
+        data = babble(load_robot(robot), stars, lines, line_time=LINE_TIME)
+        data.save(path)
+        return data
+
+    # -- runs -----------------------------------------------------------------------------
+    def result_path(self, spec: RunSpec) -> str:
+        return self.path("runs", spec.key + ".json")
+
+    def record(self, spec: RunSpec) -> dict | None:
+        """The verified record of a finished run, or None (missing, or reported and set aside:
+        the run is then redone). A run counts as finished only with its first-trial log (and,
+        for a scratch run, its experience) intact."""
+        path = self.result_path(spec)
+        if not os.path.exists(path):
+            return None
+        try:
+            rec = read_record(path)
+            _check_record(rec, spec, path)
+            _check_learner_settings(rec, spec, path)
+            TrialLog.load(self.first_log_path(spec))
+            if spec.init == BASELINE:
+                self._load_experience(spec)
+        except FileNotFoundError as exc:
+            self._corrupt(
+                path, f"{path}: finished run without its {os.path.basename(exc.filename)}"
+            )
+            return None
+        except CorruptFileError as exc:
+            self._corrupt(path, str(exc))
+            return None
+        return rec
+
+    def has(self, spec: RunSpec) -> bool:
+        return self.record(spec) is not None
+
+    def load(self, spec: RunSpec) -> dict:
+        rec = self.record(spec)
+        if rec is None:
+            raise CorruptFileError(f"{self.result_path(spec)}: no valid record of this run")
+        return rec
+
+    def learner_path(self, spec: RunSpec) -> str:
+        """Where ``learn`` and ``transfer`` keep the run's trained learner (``learners/KEY.EXT``,
+        the extension of the learner's file name): keyed by the run, so it always belongs to
+        the record of that key."""
+        ext = os.path.splitext(LEARNERS.get(spec.learner).file_name)[1]
+        return self.path("learners", spec.key + ext)
+
+    def experience_path(self, spec: RunSpec) -> str:
+        return self.path("cache", "experience_" + spec.key + ".npz")
+
+    def save_experience(self, spec: RunSpec, X: np.ndarray, tau: np.ndarray) -> None:
+        save_npz_atomic(self.experience_path(spec), X=X, tau=tau)
+
+    def experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
+        """All samples of a finished scratch run (the source's shareable experience);
+        :func:`interrobot.engine.runs.run` does a run's scratch prerequisites first."""
+        if not self.has(spec):
+            raise CorruptFileError(
+                f"run {spec.key!r} is not finished in {self.root!r}: its experience is needed "
+                "first (interrobot.engine.runs.run does it)"
+            )
+        return self._load_experience(spec)
+
+    def _load_experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
+        path = self.experience_path(spec)
+        a = load_npz_checked(path, ("X", "tau"))
+        X, tau = a["X"], a["tau"]
+        ok = X.ndim == 2 and tau.ndim == 2 and len(X) == len(tau) and X.shape[1] == 3 * tau.shape[1]
+        if (
+            not ok
+            or len(X) % spec.n_trials
+            or not (np.isfinite(X).all() and np.isfinite(tau).all())
+        ):
+            raise CorruptFileError(f"{path}: experience arrays of inconsistent shape or non-finite")
+        return X, tau
+
+    def first_log_path(self, spec: RunSpec) -> str:
+        return self.path("logs", spec.key + "_first.npz")
+
+    def first_log(self, spec: RunSpec) -> TrialLog:
+        return TrialLog.load(self.first_log_path(spec))
+
+    def last_log_path(self, spec: RunSpec) -> str:
+        return self.path("logs", spec.key + "_last.npz")
+
+    def last_log(self, spec: RunSpec) -> TrialLog:
+        """Log of the run's last trial (runs finished before it was kept have none)."""
+        path = self.last_log_path(spec)
+        if not os.path.exists(path):
+            raise CorruptFileError(
+                f"run {spec.key!r} in {self.root!r} has no last-trial log (it was made by an "
+                "older version): rerun it in a new store"
+            )
+        return TrialLog.load(path)
+
+
+def _check_record(rec: dict, spec: RunSpec, path: str) -> None:
+    """The record belongs to ``spec`` and has one row per trial of it, with numbers."""
+    try:
+        same = RunSpec(**rec["spec"]).key == spec.key  # the key names what the run computes
+    except Exception:
+        same = False
+    if not same:
+        raise CorruptFileError(f"{path}: the record's spec is not the run {spec.key!r}")
+    trials = rec.get("trials")
+    if not isinstance(trials, list) or len(trials) != spec.n_trials:
+        n = len(trials) if isinstance(trials, list) else "no"
+        raise CorruptFileError(f"{path}: {n} trials recorded, the run has {spec.n_trials}")
+    for i, t in enumerate(trials):
+        if not isinstance(t, dict) or not all(_is_number(t.get(k)) for k in TRIAL_FIELDS):
+            raise CorruptFileError(f"{path}: trial {i + 1} lacks {', '.join(TRIAL_FIELDS)}")
+    for k in ("trial_length", "babbling_time", "init_wall_time"):
+        if not _is_number(rec.get(k)) or not math.isfinite(rec[k]):
+            raise CorruptFileError(f"{path}: {k} missing or not a finite number")
+
+
+def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
+    """The run's learner had the settings this version gives its key. The key names the learner
+    (or variant), not its defaults: a run made before a default changed would otherwise be
+    reused as if it were the new one. A setting the record does not name was added since; it
+    matches if this version leaves it at its default (which keeps the earlier behaviour).
+    Settings derived from the task (input scales) are a function of the key's robot and star and
+    are not compared. Records older than the ``learner`` entry are not checked."""
+    learner = rec.get("learner")
+    stored = learner.get("params") if isinstance(learner, dict) else None
+    if stored is None:
+        return
+    expected, defaults, skip = expected_learner_params(spec)
+    stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
+    names = sorted((set(stored) | set(expected)) - set(skip))
+    changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
+    if changed:
+        what = ", ".join(
+            f"{k} {_short(stored.get(k))} (now {_short(expected.get(k))})" for k in changed
+        )
+        raise StaleRunError(
+            f"{path}: run {spec.key!r} was made with learner settings {what}; this version's "
+            "defaults differ, so it is not reused: write to a new --out folder, or name the old "
+            "settings as a learner variant (NAME:param=value,...) to reuse the run"
+        )
+
+
+def expected_learner_params(spec: RunSpec) -> tuple[dict, dict, tuple[str, ...]]:
+    """What a stored run's ``learner.params`` must equal to be reused: the settings this version
+    gives the key's learner, its class's defaults (a setting added after a run was made is at
+    its default there) and the task-derived settings not compared. From the learner's declared
+    settings (no robot or trajectory built); a learner that declares none is built."""
+    declared = declared_settings(spec.target, spec.learner)
+    if declared is not None:
+        params, skip = declared
+        defaults = LEARNERS.get(spec.learner).estimator().get_params()
+        return json.loads(json_text(params)), json.loads(json_text(defaults)), skip
+    params, defaults = json.loads(_built_learner_params(spec.target, spec.star, spec.planar,
+                                                        spec.learner))  # fmt: skip
+    return params, defaults, ()
+
+
+@functools.lru_cache(maxsize=256)
+def _built_learner_params(target: str, star: str, planar: bool, learner: str) -> str:
+    robot = load_robot(target)
+    traj = star_trajectory(robot, target, star_key(target, star, planar))
+    model = make_learner(target, traj, learner)
+    return json_text([model.get_params(), type(model)().get_params()])
+
+
+def _same(a, b) -> bool:
+    """Equal as stored in JSON, floats to 1e-9 relative (their last digit may differ between
+    NumPy versions)."""
+    if isinstance(a, dict) or isinstance(b, dict):
+        return isinstance(a, dict) and isinstance(b, dict) and a.keys() == b.keys() and all(
+            _same(a[k], b[k]) for k in a
+        )
+    if isinstance(a, list | tuple) or isinstance(b, list | tuple):
+        return (
+            isinstance(a, list | tuple)
+            and isinstance(b, list | tuple)
+            and len(a) == len(b)
+            and all(_same(x, y) for x, y in zip(a, b, strict=True))
+        )
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if _is_number(a) and _is_number(b):
+        return a == b or math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    return a == b
+
+
+def _short(v) -> str:
+    text = json.dumps(v)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
