@@ -18,7 +18,7 @@ converged at once: ten trials at the PID-only error sit at their own median. Eve
   time at the torque limit;
   a transfer map whose held-out normalised MSE is above 1 (worse than predicting the mean).
 
-``runs.run`` issues the warnings as :class:`~interrobot.exceptions.HealthWarning` (a grid
+``engine.runs.run`` issues the warnings as :class:`~interrobot.exceptions.HealthWarning` (a grid
 issues each once), and ``learn``/``transfer`` print them from the record.
 """
 
@@ -49,6 +49,9 @@ __all__ = [
 #: PID-only error; the convergence threshold is never above it
 #: (``analysis.metrics.MAX_THRESHOLD_FRACTION`` is this number).
 LEARNED_FRACTION = 0.5
+#: "Not learned" is warned of from this many trials on (fewer are too few to judge; the
+#: commands ask for at least 5).
+JUDGED_TRIALS = 5
 #: A trial's feed-forward counts as ≈ 0 when its largest |τ_ff| / torque limit is at most this.
 FF_ZERO = 1e-6
 #: Warn when more than this fraction of the last trial's queries are beyond the learner's reach
@@ -95,7 +98,7 @@ def pid_only_error(robot, traj) -> float:
 
 
 def assess(robot, traj, learner, result, key: str, stats: dict | None = None) -> dict:
-    """:func:`run_health` of a finished run (``runs.run`` calls it): one PID-only trial, the
+    """:func:`run_health` of a finished run (``engine.runs.run`` calls it): one PID-only trial, the
     last trial's queries against every measured sample, the trials' feed-forward."""
     queries = query_distances(traj, result.experience_X, _norm_in(learner, traj))
     return run_health(
@@ -143,7 +146,7 @@ def run_health(
     errors = np.asarray(errors, dtype=float)
     out: dict = {"pid_only_error_m": float(pid_only_error), "warnings": []}
     out["learned"] = learned(errors, pid_only_error)
-    if not out["learned"]:
+    if not out["learned"] and len(errors) >= JUDGED_TRIALS:
         out["warnings"].append(
             f"{key}: not learned: the error never stays below {LEARNED_FRACTION:g} × the "
             f"PID-only error ({pid_only_error * 1e3:.2f} mm) within {len(errors)} trials"
