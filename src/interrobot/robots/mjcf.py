@@ -72,7 +72,7 @@ def torque_limits_from_model(m: mujoco.MjModel, robot: str, convert: bool = Fals
     if missing:
         raise InvalidModelError(
             f"torque limits of {robot!r} are missing for actuators {missing}: give them with "
-            f"'interrobot setup ARM.xml --torque-limits {','.join(['a'] * min(m.nu, 3))},...' "
+            f"'interrobot setup ARM.xml --torque-limits {','.join('abc'[: min(m.nu, 3)])},...' "
             "(one per joint, N·m; a card: torque_limits = [...]), or set forcerange on the "
             "actuator or actuatorfrcrange on its joint"
         )
