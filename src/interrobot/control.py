@@ -240,3 +240,11 @@ def run_trial(
         card_hash=getattr(robot, "card_hash", None) or "",
     )
     return log, log.metrics(nonfinite)
+
+
+def feedforward_peak(log) -> float:
+    """Largest |τ_ff| / torque limit of a trial log (0 for a trial that never stepped)."""
+    k = log.n_done
+    if k == 0:
+        return 0.0
+    return float(np.max(np.abs(log.tau_ff[:k]) / log.torque_limits))

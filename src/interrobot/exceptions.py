@@ -52,6 +52,12 @@ class UnverifiedLogWarning(UserWarning):
     and torque limits it matches, but not checked to be the robot that made it."""
 
 
+class HealthWarning(UserWarning):
+    """A learning run shows a sign that it cannot learn (``interrobot.health``): feed-forward
+    ≈ 0 for a whole trial, queries far from all training data, time at the torque limit, a
+    transfer map worse than the mean."""
+
+
 class SimulationDivergedError(InterrobotError):
     """The physics became non-finite or MuJoCo raised a warning during a step."""
 

@@ -244,6 +244,8 @@ def joint_trajectory(robot, path: TaskPath, *, q0: np.ndarray | None = None) -> 
     """
     q = np.empty((len(path.t), robot.n_dof))
     seed = robot.home if q0 is None else q0
+    if getattr(robot, "posture_weight", 0.0) > 0 and len(path.x):
+        seed = _posture_start(robot, path.x[0], robot.ik(path.x[0], seed))
     for k, x in enumerate(path.x):
         q[k] = seed = robot.ik(x, seed)
     spline = CubicSpline(path.t, q, axis=0, bc_type="clamped")
@@ -258,6 +260,39 @@ def joint_trajectory(robot, path: TaskPath, *, q0: np.ndarray | None = None) -> 
             f"{robot.joint_names[j]!r} [{robot.q_lower[j]:.3f}, {robot.q_upper[j]:.3f}] rad"
         )
     return JointTrajectory(t=path.t, q=q, qd=qd, qdd=qdd, x=path.x.copy(), spline=spline)
+
+
+def _posture_start(robot, x: np.ndarray, q: np.ndarray, max_iter: int = 300) -> np.ndarray:
+    """The IK solution for x where the posture term is at rest: null-space steps towards home
+    until they vanish. A redundant arm's IK applies the posture term a little at each sample,
+    so a path started anywhere else drifts towards it over its first samples (a jerk at the
+    start); started here, it does not."""
+    w, eye = robot.posture_weight, np.eye(robot.n_dof)
+    for _ in range(max_iter):
+        J = robot.jacobian(q)
+        step = (eye - np.linalg.pinv(J) @ J) @ (w * (robot.home - q))
+        if np.linalg.norm(step) < 1e-10:
+            break
+        q = robot.ik(x, np.clip(q + step, robot.q_lower, robot.q_upper))
+    return q
+
+
+def input_scales(traj: JointTrajectory) -> np.ndarray:
+    """The learners' input scales of a task (``learners.norm_in_for``): the range of each input
+    (q, q̇, q̈) over the desired trajectory, shape (3n,).
+
+    The task is known before learning, so its range is the "expected range of each input" that
+    the LWPR documentation advises. Inputs that barely move (a joint a planar task leaves still)
+    get a tenth of their group's mean range instead, so they are not blown up.
+    """
+    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
+    span = X.max(axis=0) - X.min(axis=0)
+    n = traj.q.shape[1]
+    out = np.empty_like(span)
+    for g in range(3):
+        s = span[g * n : (g + 1) * n]
+        out[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
+    return out
 
 
 def peak_speeds(traj: JointTrajectory) -> tuple[np.ndarray, np.ndarray]:

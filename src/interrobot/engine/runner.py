@@ -36,7 +36,7 @@ from interrobot.engine.interrupts import (
 from interrobot.engine.runs import run
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.engine.store import CorruptStoreWarning, Store
-from interrobot.exceptions import InterrobotError, VelocityLimitWarning
+from interrobot.exceptions import HealthWarning, InterrobotError, VelocityLimitWarning
 from interrobot.registry import import_plugins, plugin_modules
 from interrobot.robots import get_spec
 from interrobot.robots.card import install_cards, is_card
@@ -49,8 +49,7 @@ Task = tuple[str, tuple]
 def _grid_warnings() -> tuple[type[Warning], ...]:
     """interrobot's own warnings, which the grid issues once each, however many of its tasks
     raise them (a fast trajectory warns in every run that tracks it)."""
-
-    return (VelocityLimitWarning, CorruptStoreWarning)
+    return (VelocityLimitWarning, CorruptStoreWarning, HealthWarning)
 
 
 def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> list[tuple]:

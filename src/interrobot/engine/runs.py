@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict
 
@@ -15,6 +16,8 @@ import numpy as np
 from interrobot.engine.inits import INITS, SOURCE_SCRATCH, source_scratch_of, sources_of
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.engine.store import Store
+from interrobot.exceptions import HealthWarning
+from interrobot.health import assess
 from interrobot.learners import make_learner, save_learner
 from interrobot.learners.base import n_receptive_fields
 from interrobot.learning import LearnerFeedForward, LearningResult, learn_online
@@ -65,6 +68,9 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         "learner": {"class": type(configured).__name__, "params": configured.get_params()},
         **prepared.stats,
     }
+    record["health"] = assess(robot, traj, learner, result, spec.key, prepared.stats)
+    for message in record["health"]["warnings"]:
+        warnings.warn(HealthWarning(message), stacklevel=2)
     result.first_log.save(store.first_log_path(spec))
     result.last_log.save(store.last_log_path(spec))
     if spec.init == BASELINE:

@@ -22,7 +22,7 @@ from interrobot.registry import Registry
 from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
 from interrobot.storage import atomic_path
-from interrobot.trajectories import JointTrajectory
+from interrobot.trajectories import JointTrajectory, input_scales
 from interrobot.validation import validate_params
 
 
@@ -217,20 +217,14 @@ def declared_settings(robot: str | RobotSpec, kind: str) -> tuple[dict, tuple[st
 
 
 def norm_in_for(traj: JointTrajectory) -> np.ndarray:
-    """Input scaling: the range of each input (q, q̇, q̈) over the desired trajectory.
+    """Input scaling: the range of each input (q, q̇, q̈) over the desired trajectory
+    (:func:`interrobot.trajectories.input_scales`, where the automatic set-up reads it too).
 
     The task is known before learning, so its range is the "expected range of each input" that
     the LWPR documentation advises. Inputs that barely move (a joint a planar task leaves still)
     get a tenth of their group's mean range instead, so they are not blown up.
     """
-    X = np.hstack([traj.q[:-1], traj.qd[:-1], traj.qdd_mean])
-    span = X.max(axis=0) - X.min(axis=0)
-    n = traj.q.shape[1]
-    out = np.empty_like(span)
-    for g in range(3):
-        s = span[g * n : (g + 1) * n]
-        out[g * n : (g + 1) * n] = np.maximum(s, 0.1 * s.mean() + 1e-9)
-    return out
+    return input_scales(traj)
 
 
 def save_learner(learner: Learner, path: str | os.PathLike) -> None:
