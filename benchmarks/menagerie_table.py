@@ -1,11 +1,12 @@
-"""The Menagerie arms of tests/assets/menagerie from setup to transfer (docs/robots.md's table).
+"""The Menagerie arms of tests/assets/menagerie from setup to transfer (docs/robots.md's table):
+a measurement, as the benchmarks are (tests/test_menagerie.py checks the same path arm by arm).
 
 For every arm, as a user would, through the CLI: ``setup ARM.xml --ee-site SITE`` (plus
 ``--torque-limits`` where the model has none), ``learn --trials 10`` on both stars and
 ``transfer --source youbot --trials 10`` on Star 1, all in one store; then one Markdown row:
 what setup did, PID-only and oracle errors, learning trials 1 and 10, transfer's trial 1.
 
-    python scripts/menagerie_table.py OUT [ARM ...]     # all arms by default; a few minutes each
+    python benchmarks/menagerie_table.py OUT [ARM ...]     # all arms by default; a few minutes each
 """
 
 from __future__ import annotations
