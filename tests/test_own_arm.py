@@ -28,6 +28,8 @@ from interrobot.robots import PIDGains, Robot, get_spec, load_robot, robot_key
 from interrobot.robots import card as card_mod
 from interrobot.scenarios import star_trajectory
 
+from .conftest import THREE_JOINT_XML
+
 ASSETS = os.path.join(os.path.dirname(__file__), "assets")
 
 
@@ -245,3 +247,29 @@ def test_every_command_with_a_card(arms, tmp_path, xml, site, flags):
     assert "transfer-pa saves training time" in report
     runs = os.listdir(store.replace("store", "store/runs"))
     assert any(r.startswith("my_arm-") and "_from-youbot_" in r for r in runs)
+
+
+def test_a_cards_lwpr_section_overrides_the_learners_choice_and_is_checked_by_it(tmp_path):
+    """LWPR's settings for a robot are the learner's (Table I, else its automatic rule); a
+    card's [lwpr] (or [learners.lwpr]) section overrides any of them, and an unknown setting is
+    refused in one line by the learner, naming the card."""
+    from interrobot.exceptions import InvalidParameterError
+    from interrobot.learners.lwpr import automatic_settings, lwpr_settings
+    from interrobot.robots.card import load_card
+
+    xml = tmp_path / "arm.xml"
+    xml.write_text(THREE_JOINT_XML)
+    base = 'mjcf = "arm.xml"\nee_site = "ee"\n'
+    for i, (extra, expected) in enumerate([
+        ("", automatic_settings(3)[0]),
+        ("[lwpr]\ninit_D = 12.5\n", {"init_D": 12.5, "init_alpha": 0.01}),
+        ("[learners.lwpr]\ninit_alpha = 2.0\nw_gen = 0.2\n",
+         {"init_D": 30.0, "init_alpha": 2.0, "w_gen": 0.2}),
+    ]):  # fmt: skip
+        card = tmp_path / f"c{i}.toml"
+        card.write_text(base + extra)
+        assert lwpr_settings(load_card(card)) == expected
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base + "[lwpr]\ninit_d = 1.0\n")
+    with pytest.raises(InvalidParameterError, match=r"bad.toml: \[lwpr\] has no setting init_d"):
+        lwpr_settings(load_card(bad))

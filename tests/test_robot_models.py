@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from interrobot.learners.lwpr import lwpr_settings
 from interrobot.robots import load_robot
 from interrobot.robots.registry import ROBOTS
 from interrobot.robots.spec import PIDGains, RobotSpec, StarSpec
@@ -56,8 +57,8 @@ def test_registry_matches_table_i(name):
     spec = ROBOTS[name]
     p, i, d, init_d, init_alpha = TABLE_I[name]
     assert spec.pid == PIDGains(p=p, i=i, d=d)
-    assert spec.lwpr_init_D == init_d
-    assert spec.lwpr_init_alpha == init_alpha
+    # The learner's side holds LWPR's part of Table I (learners/lwpr.py), not the robot.
+    assert lwpr_settings(spec) == {"init_D": init_d, "init_alpha": init_alpha}
 
 
 def test_model_structure(robot):

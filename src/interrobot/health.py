@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from interrobot.control import OracleFeedForward, run_trial
+from interrobot.learners.lwpr import reach as lwpr_reach
 from interrobot.robots import autosetup
 from interrobot.trajectories import input_scales
 
@@ -76,7 +77,7 @@ def _reach(learner) -> float:
     D = getattr(learner, "init_D", None)
     w = getattr(learner, "w_gen", 0.1)
     if isinstance(D, int | float) and D > 0 and 0 < w < 1:
-        return autosetup.learner_reach(float(D), float(w))
+        return lwpr_reach(float(D), float(w))
     return DEFAULT_REACH
 
 

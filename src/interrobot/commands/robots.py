@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from interrobot.learners.lwpr import lwpr_settings
 from interrobot.robots import get_spec, load_robot, robot_names
 from interrobot.scenarios import format_star_speeds, star_speeds
 
@@ -43,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
                 str(robot.n_dof),
                 "/".join(f"{v:g}" for v in np.unique(robot.torque_limits)),
                 f"{spec.pid.p:g}/{spec.pid.i:g}/{spec.pid.d:g}",
-                f"{spec.lwpr_init_D:g}/{spec.lwpr_init_alpha:g}",
+                "{init_D:g}/{init_alpha:g}".format(**lwpr_settings(spec)),
                 _star_text(spec),
             ]
         )

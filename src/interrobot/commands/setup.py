@@ -18,6 +18,8 @@ from interrobot.exceptions import (
     InvalidParameterError,
     UnreachableTargetError,
 )
+from interrobot.learners.lwpr import automatic_settings, lwpr_settings
+from interrobot.learners.lwpr import reach as lwpr_reach
 from interrobot.robots import autosetup, get_spec, load_robot
 from interrobot.robots.adapt import angle_unit, apply_overrides, arm_model
 from interrobot.robots.card import is_card, load_card, write_card
@@ -201,10 +203,10 @@ def write(args: argparse.Namespace) -> int:
     print(f"  why: {pid.why}")
     for line in lines:
         print(f"  {line}")
-    lwpr = autosetup.choose_lwpr(robot.n_dof)
-    fields["lwpr"] = {"init_D": lwpr.value[0], "init_alpha": lwpr.value[1]}
-    why["lwpr"] = f"automatic: {lwpr.why}"
-    print(f"LWPR: {lwpr.why}")
+    lwpr, lwpr_why = automatic_settings(robot.n_dof)  # the learner's rule, written for editing
+    fields["lwpr"] = lwpr
+    why["lwpr"] = f"automatic: {lwpr_why}"
+    print(f"LWPR: {lwpr_why}")
     write_card(out, fields, why)
     load_card(out)  # what was written loads back (and its stars pass the same checks)
     print(f"wrote {out}: use it wherever a robot name goes, e.g. 'interrobot track {out}'")
@@ -336,7 +338,7 @@ def _gains(robot, trajs: dict, omega: float, hint: str = ""):
     (ω × 0.7, boosts halved) while a trial is unstable or at the torque limit; raised (P × 4 on
     the joints whose angle gap is largest) while the measured states stay out of the learner's
     reach. Returns the choice and one line per star."""
-    reach = autosetup.learner_reach(autosetup.choose_lwpr(robot.n_dof).value[0])
+    reach = lwpr_reach(automatic_settings(robot.n_dof)[0]["init_D"])
     boost = np.ones(robot.n_dof)
     last_ok = None
     for _attempt in range(MAX_ATTEMPTS):
@@ -393,7 +395,7 @@ def recheck(path: str) -> int:
             f"{damping.why.split(' (--keep')[0]}: give joint_damping = "
             f"{list(damping.value)} in the card, or keep it knowingly"
         )
-    reach = autosetup.learner_reach(spec.lwpr_init_D)
+    reach = lwpr_reach(lwpr_settings(spec)["init_D"])
     check = health.check_gains(robot, {k: trajs[k] for k in ("1", "2")}, reach)
     for line in health.describe_check(check):
         print(line)

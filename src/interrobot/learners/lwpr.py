@@ -33,6 +33,7 @@ from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotF
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
 from interrobot.learners.base import Ability, norm_in_for
+from interrobot.robots import load_robot
 from interrobot.storage import json_types, save_npz_atomic
 from interrobot.validation import Interval, Real, StrOptions, validate_params
 
@@ -921,10 +922,50 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     return p
 
 
+#: The paper's Table I (LWPR part), for its four arms: (init_D, init_alpha).
+TABLE_I = {"youbot": (30.0, 0.01), "pincher": (30.0, 1.1), "arm3": (30.0, 0.001),
+           "planar2": (30.0, 0.001)}  # fmt: skip
+
+
+def automatic_settings(n_dof: int) -> tuple[dict, str]:
+    """LWPR's settings for an arm the paper did not tune, and why: init_D scaled to the input
+    dimension (the paper's 30 suits the youbot's 15 inputs; inputs are scaled to the task's
+    ranges, so receptive fields tile a curve whose length grows with the input dimension: more
+    inputs get proportionally wider fields, capped at 30); init_alpha the youbot's 0.01."""
+    d = float(round(min(30.0, 30.0 * 15.0 / (3 * n_dof)), 2))
+    capped = " (capped at the paper's 30)" if d == 30.0 and 3 * n_dof < 15 else ""
+    why = (
+        f"init_D {d:g} = min(30, 30 × 15 / {3 * n_dof} inputs){capped}: the youbot's 30 at 15 "
+        "inputs, wider fields for more inputs so the receptive-field count stays moderate; "
+        "init_alpha 0.01 (the youbot's); inputs scaled by the task's ranges"
+    )
+    return {"init_D": d, "init_alpha": 0.01}, why
+
+
 def lwpr_settings(spec) -> dict:
-    """The robot's LWPR settings beyond the class defaults: Table I's ``init_D`` and
-    ``init_alpha`` (a card's ``[lwpr]`` section)."""
-    return {"init_D": spec.lwpr_init_D, "init_alpha": spec.lwpr_init_alpha}
+    """The robot's LWPR settings beyond the class defaults: Table I's for the paper's arms
+    (registry robots), :func:`automatic_settings` for others, overridden by a card's ``[lwpr]``
+    section (any LWPR setting; an unknown one is refused in one line naming the card)."""
+    table = TABLE_I.get(spec.name) if spec.card_path is None else None
+    if table is not None:
+        settings = {"init_D": table[0], "init_alpha": table[1]}
+    else:
+        n_dof = spec.n_dof if spec.n_dof is not None else load_robot(spec).n_dof
+        settings = automatic_settings(n_dof)[0]
+    section = spec.learner_section("lwpr")
+    unknown = sorted(set(section) - set(LWPR().get_params()))
+    if unknown:
+        raise InvalidParameterError(
+            f"{spec.card_path or spec.name}: [lwpr] has no setting {', '.join(unknown)}; LWPR's "
+            f"settings are: {', '.join(sorted(LWPR().get_params()))}"
+        )
+    return {**settings, **section}
+
+
+def reach(init_D: float, w_gen: float = 0.1) -> float:
+    """Distance [learner input units] at which a receptive field of ``init_D`` (r·I) activates
+    at ``w_gen``, beyond which LWPR makes a new, empty one: √(2 ln(1/w_gen) / r)."""
+    return float(np.sqrt(2.0 * np.log(1.0 / w_gen) / init_D))
 
 
 def default_lwpr(spec, traj) -> LWPR:

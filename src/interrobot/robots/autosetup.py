@@ -1,4 +1,5 @@
-"""Automatic settings for a user's arm: home, stars, PID gains, LWPR settings.
+"""Automatic settings for a user's arm: home, stars, PID gains (a learner's own settings are
+the learner's: ``learners.lwpr.lwpr_settings``).
 
 Each function returns a :class:`Choice`: the value and one line saying why. ``interrobot setup``
 prints them and writes them into a robot card; a card that leaves a setting out gets the same
@@ -372,12 +373,6 @@ def choose_pid(
     )
 
 
-def learner_reach(init_D: float, w_gen: float = 0.1) -> float:
-    """Distance [learner input units] at which a receptive field of ``init_D`` (r·I) activates
-    at ``w_gen``, beyond which LWPR makes a new, empty one: √(2 ln(1/w_gen) / r)."""
-    return float(np.sqrt(2.0 * np.log(1.0 / w_gen) / init_D))
-
-
 #: IK null-space posture weight of arms redundant for position (more than 3 joints).
 POSTURE_WEIGHT = 0.1
 
@@ -392,18 +387,4 @@ def choose_posture_weight(n_dof: int) -> Choice:
         POSTURE_WEIGHT,
         f"{n_dof} joints for a 3-D position: the {n_dof - 3} spare ones are pulled towards home "
         "in the null space, so they stay away from their limits along the stars",
-    )
-
-
-def choose_lwpr(n_dof: int) -> Choice:
-    """LWPR init_D scaled to the input dimension: the paper's 30 suits the youbot's 15 inputs
-    (inputs are scaled to the task's ranges, so receptive fields tile a curve whose length grows
-    with the input dimension); more inputs get proportionally wider fields. init_alpha: the
-    youbot's 0.01."""
-    d = float(round(min(30.0, 30.0 * 15.0 / (3 * n_dof)), 2))
-    return Choice(
-        (d, 0.01),
-        f"init_D {d} = 30 × 15 / {3 * n_dof} inputs (the youbot's 30 at 15 inputs, wider "
-        "fields for more inputs so the receptive-field count stays moderate); init_alpha 0.01 "
-        "(the youbot's); inputs scaled by the task's ranges (norm_in_for)",
     )

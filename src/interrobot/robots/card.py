@@ -21,8 +21,8 @@ optional and, when left out, chosen automatically (:mod:`interrobot.robots.autos
     i = [...]
     d = [...]
 
-    [lwpr]                       # default: init_D scaled to the input dimension
-    init_D = 25.0
+    [lwpr]                       # LWPR's settings (default: the learner's own rule); any
+    init_D = 25.0                # registered learner's as [learners.NAME]
     init_alpha = 0.01
 
     [stars.1]                    # "1" and "2"; a missing one is placed automatically
@@ -39,6 +39,7 @@ referenced files) is part of every run key, so a store never mixes two versions 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re
 import tomllib
@@ -77,10 +78,10 @@ CARD_KEYS = (
     "joint_ranges",
     "pid",
     "lwpr",
+    "learners",
     "stars",
 )
 PID_KEYS = ("p", "i", "d")
-LWPR_KEYS = ("init_D", "init_alpha")
 STAR_KEYS = ("center", "plane", "ray_length", "half_ray_time", "first_angle", "n_rays")
 
 #: Cards read in this process, by absolute path: ((mtime, size), spec).
@@ -199,11 +200,7 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
     else:
         trajs = autosetup.star_trajectories(robot, stars)
         pid = autosetup.choose_pid(robot, trajs=trajs).value
-    lwpr = card.get("lwpr", {})
-    _check_keys(lwpr, LWPR_KEYS, f"{where} [lwpr]")
-    auto_d, auto_alpha = autosetup.choose_lwpr(n).value
-    init_D = _number(lwpr.get("init_D", auto_d), "lwpr.init_D", where, positive=True)
-    init_alpha = _number(lwpr.get("init_alpha", auto_alpha), "lwpr.init_alpha", where, True)
+    learners = _learner_sections(card, where)
     digest = hashlib.sha256()
     for part in (raw, xml.encode("utf-8")) + tuple(n.encode() + b"\0" + b for n, b in assets):
         digest.update(hashlib.sha256(part).digest())
@@ -212,8 +209,8 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
         xml=mjcf,
         ee_site=card["ee_site"],
         pid=pid,
-        lwpr_init_D=float(init_D),
-        lwpr_init_alpha=float(init_alpha),
+        learner_settings=learners,
+        n_dof=n,
         stars=dict(sorted(stars.items())),
         posture_weight=posture_weight,
         description=str(card.get("description", f"robot card {os.path.basename(path)}")),
@@ -320,6 +317,33 @@ def _pid(table, n: int, where: str) -> PIDGains:
         raise InvalidParameterError(f"{where} [pid] lacks {', '.join(missing)} (give p, i and d)")
     g = {k: _vector(table[k], n, f"pid.{k}", where, scalar_ok=True, nonneg=True) for k in PID_KEYS}
     return PIDGains(**g)
+
+
+def _learner_sections(card: dict, where: str) -> tuple[tuple[str, tuple], ...]:
+    """A card's learner sections: ``[learners.NAME]`` tables, and ``[lwpr]`` for
+    ``[learners.lwpr]``. Their values are numbers, booleans or text here; which settings a
+    learner has is the learner's to check when it is built."""
+    raw = card.get("learners", {})
+    _check_type(raw, dict, "learners", where)
+    tables = dict(raw)
+    if "lwpr" in card:
+        if "lwpr" in tables:
+            raise InvalidParameterError(f"{where}: give [lwpr] or [learners.lwpr], not both")
+        tables["lwpr"] = card["lwpr"]
+    out = []
+    for name, table in sorted(tables.items()):
+        _check_type(table, dict, f"learners.{name}", where)
+        for key, value in table.items():
+            ok = isinstance(value, bool | str) or (
+                isinstance(value, int | float) and math.isfinite(value)
+            )
+            if not ok:
+                raise InvalidParameterError(
+                    f"{where}: learner setting {name}.{key} must be a finite number, a boolean "
+                    f"or text, got {value!r}"
+                )
+        out.append((name, tuple(sorted(table.items()))))
+    return tuple(out)
 
 
 def _stars(table, where: str) -> dict[str, StarSpec]:

@@ -49,8 +49,6 @@ _PAPER_ROBOTS = (
         xml="youbot.xml",
         ee_site="ee",
         pid=PIDGains(p=100.0, i=0.01, d=2.0),
-        lwpr_init_D=30.0,
-        lwpr_init_alpha=0.01,
         stars={
             # Star 1: vertical plane facing the arm, elbow bent, ~0.28 m in front of J2.
             "1": StarSpec(center=(0.30, 0.0, 0.25), rotation=_YZ, ray_length=0.10),
@@ -72,8 +70,6 @@ _PAPER_ROBOTS = (
         xml="pincher.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
-        lwpr_init_D=30.0,
-        lwpr_init_alpha=1.1,
         stars={
             "1": StarSpec(center=(0.18, 0.0, 0.12), rotation=_YZ, ray_length=0.045),
             "2": StarSpec(center=(0.22, 0.05, 0.05), rotation=_XZ, ray_length=0.045),
@@ -86,8 +82,6 @@ _PAPER_ROBOTS = (
         xml="arm3.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
-        lwpr_init_D=30.0,
-        lwpr_init_alpha=0.001,
         stars={
             "1": StarSpec(center=(0.30, 0.0, 0.35), rotation=_YZ, ray_length=0.10),
             "2": StarSpec(center=(0.40, 0.10, 0.15), rotation=_XZ, ray_length=0.10),
@@ -99,8 +93,6 @@ _PAPER_ROBOTS = (
         xml="planar2.xml",
         ee_site="ee",
         pid=_LIGHT_PID,
-        lwpr_init_D=30.0,
-        lwpr_init_alpha=0.001,
         stars={
             "1": StarSpec(
                 center=(0.25, 0.0, 0.30), rotation=_XZ, ray_length=0.10, half_ray_time=0.5

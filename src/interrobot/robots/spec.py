@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from numbers import Real
+from typing import Any
 
 import numpy as np
 
@@ -85,8 +86,6 @@ class RobotSpec:
         the MJCF file a card names (for messages; the model is built from ``mjcf_xml``).
     ee_site: Name of the end-effector site in the model.
     pid: PID gains of the paper's Table I.
-    lwpr_init_D: LWPR ``init_D`` of Table I (scalar: r·I).
-    lwpr_init_alpha: LWPR ``init_alpha`` of Table I.
     stars: Star tasks by key: "1" and "2" (Star 1 / Star 2); the youbot also has "p1" and "p2",
         its stars in the vertical x-z plane through its base for experiment E3 (planar2's own
         "1" and "2" lie in its plane).
@@ -104,14 +103,16 @@ class RobotSpec:
         range (continuous joints; IK needs one).
     card_path: The card file it was read from (absolute), else None.
     card_hash: Content hash of the card and everything it references, part of run keys.
+    learner_settings: A card's learner sections (``[lwpr]``, ``[learners.NAME]``) as
+        ``((learner, ((setting, value), ...)), ...)``: overrides of the settings each learner
+        chooses for the robot (the learner's module reads its own, :meth:`learner_section`).
+    n_dof: Joints of the arm, when known without building its model (a card's).
     """
 
     name: str
     xml: str
     ee_site: str
     pid: PIDGains
-    lwpr_init_D: float
-    lwpr_init_alpha: float
     stars: dict[str, StarSpec] = field(default_factory=dict)
     posture_weight: float = 0.0
     description: str = ""
@@ -124,4 +125,10 @@ class RobotSpec:
     joint_ranges: tuple[tuple[str, float, float], ...] = ()
     card_path: str | None = None
     card_hash: str | None = None
+    learner_settings: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
+    n_dof: int | None = None
+
+    def learner_section(self, learner: str) -> dict[str, Any]:
+        """The card's settings for ``learner`` (empty: none given)."""
+        return dict(dict(self.learner_settings).get(learner, ()))
 
