@@ -21,9 +21,11 @@ and MuJoCo's GL loader bound to the failed backend. If neither works,
 
 from __future__ import annotations
 
+import copy
 import errno
 import importlib
 import os
+import subprocess
 import sys
 import time
 import warnings
@@ -116,7 +118,6 @@ def _probe(name: str) -> str | None:
     A failed attempt leaves PyOpenGL and MuJoCo's GL loader bound to that backend, so the
     fallback is chosen in a subprocess and only a backend that works is loaded here.
     """
-    import subprocess
 
     env = {**os.environ, "MUJOCO_GL": name, "PYOPENGL_PLATFORM": name}
     try:
@@ -347,7 +348,6 @@ class TrialScene:
         n_ghosts: int = 0,
         samples: int = 0,
     ) -> None:
-        import copy
 
         m = copy.deepcopy(robot.model)
         m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), width)
@@ -777,7 +777,7 @@ def _write_video(frames: Iterator[np.ndarray], path: str, fps: float) -> tuple[i
 
 def _write_mp4(frames: Iterator[np.ndarray], tmp: str, fps: float) -> tuple[int, tuple]:
     try:
-        import imageio_ffmpeg
+        import imageio_ffmpeg  # optional (the render extra)
     except ImportError:
         raise RenderBackendError(
             "writing MP4 needs imageio-ffmpeg: pip install 'interrobot[render]'"
@@ -805,7 +805,7 @@ def _write_mp4(frames: Iterator[np.ndarray], tmp: str, fps: float) -> tuple[int,
 
 
 def _write_gif(frames: Iterator[np.ndarray], tmp: str, fps: float) -> tuple[int, tuple]:
-    from PIL import Image
+    from PIL import Image  # optional (the render extra)
 
     images = [Image.fromarray(f).quantize(colors=128) for f in frames]
     if not images:
@@ -915,7 +915,7 @@ def comparison_frame(
         t: Trial time of the frame [s]; default the end of the longest trial (the whole path).
         Others: as :func:`render_frames`.
     """
-    from PIL import Image
+    from PIL import Image  # optional (the render extra)
 
     labels, logs, _ = _as_trials(trials, robots)
     if t is None:

@@ -9,6 +9,7 @@ set-points between control samples.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -322,7 +323,6 @@ def check_speed(robot, traj: JointTrajectory, *, what: str = "trajectory", stric
     Raises:
         VelocityLimitError: with ``strict``, instead of the warning.
     """
-    import warnings
 
 
     peak, when = peak_speeds(traj)

@@ -27,7 +27,7 @@ from interrobot.robots import load_robot
 
 def learning_curve_figures(groups: Groups, experiment: Experiment, out: str) -> list[str]:
     """One figure per star: a panel per target, a curve per initialisation (mean, min-max)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # pyplot picks a backend: loaded when a figure is drawn
 
 
     paths = []
@@ -102,7 +102,7 @@ def latent_sweep_rows(groups: Groups, experiment: Experiment) -> list[dict]:
 
 def latent_sweep_figure(groups: Groups, experiment: Experiment, rows: list[dict], out: str) -> str:
     """Trials to converge and first-trial error against d, beside scratch."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # pyplot picks a backend: loaded when a figure is drawn
 
 
     source, target = experiment.pairs[0]

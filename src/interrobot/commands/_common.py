@@ -10,8 +10,10 @@ import shutil
 import sys
 import threading
 import time
+import warnings
 
 from numba.core import event
+from tqdm import tqdm
 
 from interrobot.analysis.metrics import LAST_TRIALS
 from interrobot.analysis.run_summary import describe, render_run_video, write_run_outputs
@@ -34,7 +36,7 @@ from interrobot.engine.interrupts import parse_dask_address
 from interrobot.engine.runs import compile_learner_kernels, run
 from interrobot.engine.spec import BASELINE, PAPER_LEARNER
 from interrobot.engine.store import Store
-from interrobot.exceptions import InvalidParameterError
+from interrobot.exceptions import HealthWarning, InvalidParameterError
 from interrobot.learners import LEARNERS
 from interrobot.learners.base import canonical_learner
 from interrobot.render import check_size
@@ -207,7 +209,6 @@ def check_trials(args: argparse.Namespace) -> None:
 
 def progress_bar(total: int, desc: str):
     """A tqdm bar over trials, showing the last trial's error; returns (callback, bar)."""
-    from tqdm import tqdm
 
     bar = tqdm(total=total, desc=desc, unit="trial", leave=False, dynamic_ncols=True)
 
@@ -281,9 +282,7 @@ def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dic
 
     if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
         return store.load(spec)
-    import warnings
 
-    from interrobot.exceptions import HealthWarning
 
     warm_up_learners([spec.learner])
     update, bar = progress_bar(spec.n_trials, desc)

@@ -122,7 +122,7 @@ def menagerie_path(name: str) -> str:
     """The MJCF file of Menagerie arm ``name``: through the ``mujoco-menagerie`` package, which
     downloads the model on first use (or reads the checkout named by ``MENAGERIE_ROOT``)."""
     try:
-        import mujoco_menagerie as mm
+        import mujoco_menagerie as mm  # only for menagerie:NAME (it locates the models)
     except ImportError:
         raise InvalidParameterError(
             f"{MENAGERIE}{name} needs the mujoco-menagerie package: pip install mujoco-menagerie"

@@ -10,11 +10,16 @@ whichever executor and however many workers.
 
 from __future__ import annotations
 
+import contextlib
+import multiprocessing
 import os
 import warnings
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+
+from threadpoolctl import threadpool_limits
+from tqdm import tqdm
 
 from interrobot.engine.inits import (
     INITS,
@@ -58,7 +63,6 @@ def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> l
     ``plugins`` the modules that registered the grid's entries (the studies), imported here.
     Returns interrobot's warnings the task raised, as (category, message, filename, lineno), for
     the parent to issue once each (:class:`_WarnOnce`); any other warning is re-issued here."""
-    from threadpoolctl import threadpool_limits
 
 
     install_cards(cards)
@@ -179,7 +183,6 @@ def _finished(store: Store, task: Task) -> bool:
 def _bar(total: int, done: int, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm
 
     return tqdm(total=total, initial=done, desc="runs", unit="run", dynamic_ncols=True)
 
@@ -211,7 +214,6 @@ def _run_processes(root, tasks, workers, bar, cards=(), show=None) -> None:
 def _pool_pass(root, tasks, workers, bar, cards, show, plugins) -> list[Task]:
     """One pool over ``tasks``; returns the tasks left unfinished if a worker died abruptly
     (``BrokenProcessPool``), else []."""
-    import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no forked MuJoCo or numba state
     before = set(multiprocessing.active_children())
@@ -261,14 +263,13 @@ def _run_dask(root, tasks, address, bar, cards=(), show=None) -> None:
     plugins = plugin_modules()
     where = parse_dask_address(address)
     try:
-        from distributed import Client, LocalCluster
-        from distributed import as_completed as dask_completed
+        from distributed import Client, LocalCluster  # optional (the dask extra)
+        from distributed import as_completed as dask_completed  # optional
     except ImportError:
         raise InterrobotError(
             "--dask needs Dask's distributed scheduler: pip install 'interrobot[dask]'"
         ) from None
 
-    import multiprocessing
 
     cluster = client = futures = None
     before = set(multiprocessing.active_children())
@@ -315,14 +316,12 @@ def _close_dask(client, cluster, futures, before=None) -> None:
     otherwise, and a busy worker makes the cluster's close time out. Their nannies are marked
     as closing first, or they would start new workers.
     """
-    import contextlib
-    import multiprocessing
 
     if client is not None and futures:
         with contextlib.suppress(Exception):
             client.cancel(futures, force=True)
     if cluster is not None and before is not None:
-        from distributed.core import Status
+        from distributed.core import Status  # optional (the dask extra)
 
         for nanny in list(getattr(cluster, "workers", {}).values()):
             with contextlib.suppress(Exception):

@@ -14,12 +14,19 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import warnings
 import zipfile
 from typing import Any
 
 import numpy as np
 from numba import njit
+from scipy.linalg import solve_triangular
+from scipy.optimize import minimize
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.utils.validation import validate_data
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.storage import json_types, save_npz_atomic
@@ -148,7 +155,6 @@ def refuse_sample(est, x: np.ndarray, y: np.ndarray | None) -> None:
 def validate_xy(est, X, y, reset: bool) -> tuple[np.ndarray, np.ndarray]:
     """scikit-learn's ``validate_data`` (its messages are what the estimator checks expect), with
     its ValueErrors raised as :class:`InvalidInputError`."""
-    from sklearn.utils.validation import validate_data
 
     try:
         X2, y2 = validate_data(
@@ -160,7 +166,6 @@ def validate_xy(est, X, y, reset: bool) -> tuple[np.ndarray, np.ndarray]:
 
 
 def validate_x(est, X) -> np.ndarray:
-    from sklearn.utils.validation import validate_data
 
     try:
         X2 = validate_data(est, X, reset=False, dtype=np.float64)
@@ -219,9 +224,6 @@ def ml_hyperparameters(
     Returns:
         (length_scale (n_in,), signal_var, noise_var).
     """
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     if len(Z) > max_samples:
         idx = np.random.default_rng(seed).choice(len(Z), size=max_samples, replace=False)
@@ -261,7 +263,6 @@ def ssgp_neg_log_likelihood(theta: np.ndarray, Z: np.ndarray, Yn: np.ndarray, W:
         L = np.linalg.cholesky(A)
     except np.linalg.LinAlgError:
         return 1e20
-    from scipy.linalg import solve_triangular
 
     B = solve_triangular(L, Phi.T @ Yn, lower=True, check_finite=False)
     quad = (np.sum(Yn * Yn) - np.sum(B * B)) / sn2
@@ -285,7 +286,6 @@ def ml_ssgp_hyperparameters(
     (:func:`ssgp_neg_log_likelihood`, the fixed frequencies W), L-BFGS-B from the given start on
     at most ``max_samples`` samples drawn with ``seed``. Unlike the exact GP's optimum, this one
     accounts for the finite number of features (an exact GP's tiny noise overfits with them)."""
-    from scipy.optimize import minimize
 
     if len(Z) > max_samples:
         idx = np.sort(np.random.default_rng(seed).choice(len(Z), size=max_samples, replace=False))
@@ -358,7 +358,6 @@ class KernelEstimatorMixin:
         """The model with the file's hyper-parameters and fitted scalars, the meta dict, the
         named arrays (of ``optional``, those the file has) and the path as text; the format and
         version checked (any of ``_file_versions_read``)."""
-        import os
 
         where = os.fspath(path)
         fmt, versions = cls._file_format, cls._file_versions_read or (cls._file_version,)

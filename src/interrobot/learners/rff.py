@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 from numba import njit
+from scipy.linalg import solve_triangular
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
@@ -395,7 +396,6 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         Phi = self._phi(X2 / self.norm_in_)
         mean = self.y_mean_ + self.y_scale_ * (Phi @ self.w_)
         if return_std:
-            from scipy.linalg import solve_triangular
 
             V = solve_triangular(self.R_, Phi.T, trans="T", lower=False, check_finite=False)
             var = self.noise_var_ * (1.0 + np.sum(V * V, axis=0))
@@ -496,7 +496,6 @@ def _cholesky_upper(A: np.ndarray) -> np.ndarray:
 
 
 def _cho_solve(R: np.ndarray, B: np.ndarray) -> np.ndarray:
-    from scipy.linalg import solve_triangular
 
     return solve_triangular(R, solve_triangular(R, B, trans="T"), check_finite=False)
 

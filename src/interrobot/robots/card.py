@@ -45,6 +45,7 @@ import re
 import tomllib
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from interrobot.exceptions import InvalidModelError, InvalidParameterError
@@ -227,7 +228,6 @@ def _parse(path: str, raw: bytes) -> RobotSpec:
 
 
 def _has_home_key(model) -> bool:
-    import mujoco
 
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home") >= 0
 

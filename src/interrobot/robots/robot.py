@@ -10,8 +10,10 @@ the paper's I gain of 0.01 its contribution is tiny either way.
 
 from __future__ import annotations
 
+import copy
 import os
 from dataclasses import dataclass
+from importlib.resources import files
 
 import mujoco
 import numpy as np
@@ -192,7 +194,6 @@ class Robot:
             kwargs.setdefault("torque_limits", spec.torque_limits)
             kwargs.setdefault("convert_actuators", spec.convert_actuators)
         else:
-            from importlib.resources import files
 
             path = files("interrobot.robots") / "assets" / spec.xml
             model = mujoco.MjModel.from_xml_path(str(path))
@@ -633,7 +634,6 @@ def velocity_limits_of(model: mujoco.MjModel, robot: str = "robot") -> np.ndarra
 
 
 def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
 
     return copy.deepcopy(model)
 

@@ -138,7 +138,7 @@ def _savings(groups, exp: Experiment) -> list[str]:
 def learning_figure(groups, exp: Experiment, out: str) -> str | None:
     """Learning curves per learner (colour) and initialisation (line style), one panel per
     (target, star) the grid ran (mean over seeds)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # pyplot picks a backend: loaded when a figure is drawn
 
 
     panels = [
