@@ -20,7 +20,6 @@ from ...records import curve as _curve
 from ...records import record
 
 E7 = EXPERIMENTS["E7"]
-E1 = EXPERIMENTS["E1"]
 
 
 def _records(learner, scratch_at=20, transfer_at=4, floor=0.001, first=0.02, inits=None):
@@ -90,7 +89,9 @@ def test_e7_grid_is_each_learner_s_e1_grid():
     assert len({s.key for s in specs}) == len(specs)
 
 
+@pytest.mark.skipif("E1" not in EXPERIMENTS, reason="needs the paper study's E1 beside E7")
 def test_paper_experiments_read_their_own_learner_beside_e7_cells():
+    E1 = EXPERIMENTS["E1"]
     lwpr = _records("lwpr")
     other = _records("issgpr", scratch_at=3, transfer_at=2, floor=0.0005)
     alone = judge_claims(group_records(lwpr), [E1])
