@@ -3,6 +3,9 @@ study, learners declare their abilities, and the store's staleness check builds 
 
 from __future__ import annotations
 
+import argparse
+import importlib
+import os
 import subprocess
 import sys
 import textwrap
@@ -12,7 +15,13 @@ import pytest
 from interrobot import studies
 from interrobot.analysis.experiment import EXPERIMENTS
 from interrobot.cli import build_parser, main
-from interrobot.engine.inits import INITS
+from interrobot.engine.inits import (
+    INITS,
+    TRANSFER_NEEDS,
+    Initialisation,
+    TransferSettings,
+    transfer_prepare,
+)
 from interrobot.engine.runs import run
 from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
@@ -90,13 +99,17 @@ def test_the_engine_the_analysis_and_the_commands_import_no_study():
     assert out.stdout.split("\n")[:2] == ["[]", "[]"]
 
 
-def test_every_study_folder_is_loaded():
+def test_every_study_folder_is_loaded_and_offers_its_commands():
+    folder = os.path.dirname(studies.__file__)
+    present = {n for n in os.listdir(folder)
+               if os.path.isfile(os.path.join(folder, n, "__init__.py"))}  # fmt: skip
     names = studies.load()
-    assert {n.rsplit(".", 1)[1] for n in names} >= {"paper", "transfer_methods",
-                                                    "learner_selection"}  # fmt: skip
+    assert {n.rsplit(".", 1)[1] for n in names} == present
     parser_help = build_parser().format_help()
-    for command in ("select-transfer", "gp-pretraining", "learner-calibration"):
-        assert command in parser_help
+    for name in names:
+        for command in getattr(importlib.import_module(name), "COMMANDS", ()):
+            sub = argparse.ArgumentParser().add_subparsers()
+            assert command.add_parser(sub).prog.split()[-1] in parser_help
 
 
 def test_learners_declare_their_abilities_and_nothing_is_guessed():
@@ -113,21 +126,35 @@ def test_learners_declare_their_abilities_and_nothing_is_guessed():
         require(Duck(), Ability.DISCOUNT, "the test")
 
 
-def test_an_initialisation_needing_an_ability_refuses_the_learner_before_any_work(tmp_path):
+@pytest.fixture
+def weak_priors():
+    """Two presets of the paper's transfer with a prior of strength 0.3: without a fallback,
+    and with the declared subsampling fallback."""
+    for name, fallback in (("toy-weak", None), ("toy-weak-sub", "subsample")):
+        settings = TransferSettings(map="pa", strength=0.3, strength_fallback=fallback)
+        INITS.add(name, Initialisation(transfer_prepare, name, needs_source=True,
+                                       needs=TRANSFER_NEEDS, transfer=settings))  # fmt: skip
+    yield
+    INITS.remove("toy-weak")
+    INITS.remove("toy-weak-sub")
+
+
+def test_an_initialisation_needing_an_ability_refuses_the_learner_before_any_work(
+    tmp_path, weak_priors
+):
     """A prior weaker than 1 needs ``discount``; I-SSGPR lacks it, and the preset declares no
     fallback: one line naming both, and nothing computed (no babbling, no source run)."""
     store = Store(tmp_path / "store")
-    spec = RunSpec(init="transfer-pa-s0.3", learner="issgpr", **SMALL)
-    with pytest.raises(MissingAbilityError, match=r"initialisation 'transfer-pa-s0.3' needs a "
+    spec = RunSpec(init="toy-weak", learner="issgpr", **SMALL)
+    with pytest.raises(MissingAbilityError, match=r"initialisation 'toy-weak' needs a "
                        r"learner with 'discount'; ISSGPR has"):  # fmt: skip
         run(store, spec)
     assert not (tmp_path / "store").exists() or not any((tmp_path / "store").rglob("*.*"))
 
 
-def test_the_declared_fallback_subsamples_for_a_learner_without_discount():
-    settings = INITS.get("transfer-ridge-s0.3").settings()
-    assert settings.strength_fallback == "subsample" and settings.required_abilities() == ()
-    assert INITS.get("transfer-pa-s0.3").settings().required_abilities() == (Ability.DISCOUNT,)
+def test_the_declared_fallback_subsamples_for_a_learner_without_discount(weak_priors):
+    assert INITS.get("toy-weak").settings().required_abilities() == (Ability.DISCOUNT,)
+    assert INITS.get("toy-weak-sub").settings().required_abilities() == ()
 
 
 def test_the_staleness_check_builds_no_robot_and_no_trajectory(tmp_path, monkeypatch):
