@@ -15,7 +15,9 @@ import warnings
 import numpy as np
 import pytest
 
+from interrobot.analysis.experiment import EXPERIMENTS
 from interrobot.engine import runner
+from interrobot.engine.inits import INITS
 from interrobot.engine.runner import run_grid
 from interrobot.engine.spec import RunSpec
 from interrobot.exceptions import InterrobotError, InvalidInputError, NotFittedError
@@ -197,6 +199,12 @@ def _card(folder, body: str, file_name: str = "card.toml") -> str:
     return str(path)
 
 
+#: A transfer method beyond the paper (a study's), if one is installed; and the paper's E2.
+METHOD = next((n for n in INITS.names() if INITS.get(n).transfer and not INITS.get(n).diagnostic),
+              None)  # fmt: skip
+NO_METHOD = pytest.mark.skipif(METHOD is None, reason="no transfer method study installed")
+NO_E2 = pytest.mark.skipif("E2" not in EXPERIMENTS, reason="the paper study is not installed")
+
 IGNORED = [
     (["learn", "planar2", "--trials", "5", "--learner", "lwpr:init_D=1,init_D=2"],
      _usage("learn", "argument --learner: learner 'lwpr:init_D=1,init_D=2': setting 'init_D' "
@@ -204,14 +212,17 @@ IGNORED = [
     (["reproduce", "--learner", "lgp:w_gen=0.5,max_local=10,w_gen=0.7"],
      _usage("reproduce", "argument --learner: learner 'lgp:w_gen=0.5,max_local=10,w_gen=0.7': "
             "setting 'w_gen' is given twice; give each setting once")),
-    ([*TRANSFER, "--map", "pa", "--method", "transfer-ridge-s0.3"],
-     _ours("--map pa and --method transfer-ridge-s0.3: a method sets its own map; give one")),
-    ([*TRANSFER, "--map", "lpa", "--method", "transfer-ridge-s0.3"],
-     _ours("--map lpa and --method transfer-ridge-s0.3: a method sets its own map; give one")),
     *(
-        (["reproduce", *quick, option, value], _ours(
+        pytest.param([*TRANSFER, "--map", m, "--method", METHOD],
+                     _ours(f"--map {m} and --method {METHOD}: a method sets its own map; give one"),
+                     marks=NO_METHOD, id=f"transfer --map {m} --method METHOD")
+        for m in ("pa", "lpa")
+    ),
+    *(
+        pytest.param(["reproduce", *quick, option, value], _ours(
             f"{option} {value} applies only to --target's grid (the experiments set their own "
-            "robots and stars): give --target CARD or drop it"))
+            "robots and stars): give --target CARD or drop it"),
+            marks=NO_E2 if quick else (), id=" ".join(["reproduce", *quick, option, value]))
         for quick in (["--quick"], [], ["E2"])
         for option, value in (("--star", "2"), ("--source", "pincher"))
     ),
@@ -231,7 +242,7 @@ def no_work(monkeypatch):
     monkeypatch.setattr("interrobot.commands.reproduce.warm_up_learners", lambda names: None)
 
 
-@pytest.mark.parametrize("argv, message", IGNORED, ids=[" ".join(a) for a, _ in IGNORED])
+@pytest.mark.parametrize("argv, message", IGNORED)
 def test_ignored_options_are_refused(argv, message, capsys, tmp_path, monkeypatch, no_work):
     monkeypatch.chdir(tmp_path)
     _refused(argv, message, capsys, tmp_path)

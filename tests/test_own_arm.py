@@ -115,7 +115,6 @@ def test_card_travels_by_content(arms, tmp_path):
         ('mjcf = "arm6.xml"\nee_site = "tool"\nhome = [0, 1]\n', r"home must have 6 values"),
         ('mjcf = "arm6.xml"\nee_site = "tool"\n[pid]\np = 1\ni = 0\n', r"\[pid\] lacks d"),
         ('mjcf = "arm6.xml"\nee_site = "tool"\n[pid]\np = [1, 2]\ni = 0\nd = 1\n', "6 values"),
-        ('mjcf = "arm6.xml"\nee_site = "tool"\n[lwpr]\ninit_d = 3\n', r"valid keys are: init_D"),
         ('mjcf = "arm6.xml"\nee_site = "tool"\ntorque_limits = -1\n', r"must be > 0"),
         ('mjcf = "arm6.xml"\nee_site = "nose"\n', r"no site or body named 'nose'"),
         ("mjcf = \n", r"not valid TOML"),
@@ -125,6 +124,18 @@ def test_bad_cards_are_one_line_errors(arms, text, match):
     with pytest.raises(InterrobotError, match=match) as exc:
         get_spec(_card(arms, text))
     assert "\n" not in str(exc.value)
+
+
+def test_a_bad_learner_section_is_refused_before_any_run(arms, capsys):
+    """The learner checks a card's section for it (the robot layer knows no learner): a run
+    spec or a command naming the card is refused in one line, before any work."""
+    card = _card(arms, 'mjcf = "arm6.xml"\nee_site = "tool"\n[lwpr]\ninit_d = 3\n')
+    with pytest.raises(InterrobotError, match=r"\[lwpr\] has no setting init_d; LWPR's settings"):
+        RunSpec(target=card, star="1", init="scratch")
+    assert main(["learn", card, "--trials", "5", "--out", str(arms / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "has no setting init_d" in err
+    assert not (arms / "out").exists()
 
 
 def test_unreachable_star_is_refused(arms):

@@ -16,7 +16,7 @@ from typing import Any
 from interrobot.engine.inits import INITS
 from interrobot.exceptions import InvalidParameterError
 from interrobot.learners import LEARNERS
-from interrobot.learners.base import canonical_learner
+from interrobot.learners.base import canonical_learner, declared_settings
 from interrobot.robots import get_spec, robot_key
 from interrobot.robots.card import is_card
 
@@ -71,7 +71,7 @@ class RunSpec:
         LEARNERS.get(self.learner)
         if self.star not in ("1", "2"):
             raise InvalidParameterError(f"star must be '1' or '2', got {self.star!r}")
-        get_spec(self.target)
+        declared_settings(self.target, self.learner)  # a card's learner section is checked
         if entry.needs_source:
             if self.source is None or self.latent_dim is None:
                 raise InvalidParameterError(
