@@ -17,6 +17,7 @@ from interrobot.commands._common import (
     check_trials,
     dask_type,
     format_seeds,
+    latent_dim_type,
     prepare_out,
     seeds_type,
     warm_up_learners,
@@ -63,6 +64,13 @@ def add_parser(sub) -> None:
         "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
     )
     p.add_argument(
+        "--latent-dim",
+        type=latent_dim_type,
+        default=None,
+        help="latent dimension d of --target's grid, at most 4 × the smaller robot's joints "
+        "(default 16, lowered to that bound where a robot has fewer than 4 joints)",
+    )
+    p.add_argument(
         "--seeds",
         type=seeds_type,
         default=None,
@@ -96,7 +104,11 @@ def run(args: argparse.Namespace) -> int:
         if args.experiments or args.quick:
             raise InvalidParameterError("--target runs its own grid: give no experiments/--quick")
         stars = (args.star,) if args.star else ("1", "2")
-        experiments = [card_experiment(args.target, args.source or "youbot", stars=stars)]
+        experiments = [
+            card_experiment(
+                args.target, args.source or "youbot", stars=stars, latent_dim=args.latent_dim
+            )
+        ]
     else:
         _check_target_only(args)
         experiments = get_experiments(args.experiments or (["E1"] if args.quick else None))
@@ -147,8 +159,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_target_only(args: argparse.Namespace) -> None:
-    """--star and --source shape --target's grid; without it they would be ignored."""
-    for option, value in (("--star", args.star), ("--source", args.source)):
+    """--star, --source and --latent-dim shape --target's grid; without it they would be
+    ignored."""
+    given = (("--star", args.star), ("--source", args.source), ("--latent-dim", args.latent_dim))
+    for option, value in given:
         if value is not None:
             raise InvalidParameterError(
                 f"{option} {value} applies only to --target's grid (the experiments set their "
