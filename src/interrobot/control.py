@@ -135,16 +135,19 @@ class TrialLog:
             ff_nonfinite=ff_nonfinite,
         )
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the log as a NumPy ``.npz`` archive, atomically (no half-written file)."""
-        save_npz_atomic(path, **{k: np.asarray(v) for k, v in asdict(self).items()})
+    def save(self, path: str | os.PathLike, owner: str | None = None) -> None:
+        """Write the log as a NumPy ``.npz`` archive, atomically (no half-written file);
+        ``owner``: what it belongs to in a store (``storage.save_npz_atomic``)."""
+        arrays = {k: np.asarray(v) for k, v in asdict(self).items()}
+        save_npz_atomic(path, owner=owner, **arrays)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> TrialLog:
-        """Read a log written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
+    def load(cls, path: str | os.PathLike, owner: str | None = None) -> TrialLog:
+        """Read a log written by :meth:`save`, verified (CorruptFileError if it does not fit;
+        with ``owner``, also if it belongs to another: ``storage.load_npz_checked``)."""
 
         names = [f.name for f in fields(cls)]
-        kw = load_npz_checked(path, [k for k in names if k not in _NAMED_SINCE])
+        kw = load_npz_checked(path, [k for k in names if k not in _NAMED_SINCE], owner)
         try:
             kw = {k: kw[k] for k in names if k in kw}
             kw["n_done"] = int(kw["n_done"])

@@ -71,6 +71,11 @@ class CorruptFileError(InterrobotError):
     """A stored file is unreadable, truncated, edited or does not match what it should hold."""
 
 
+class OlderStoreFileError(CorruptFileError):
+    """A store file written before store files named the run (or cache entry) they belong to:
+    intact, but what it belongs to cannot be checked, so it is recomputed."""
+
+
 class StaleRunError(InterrobotError):
     """A finished run in a store was made with other learner settings than this version gives
     the same run key (a changed default): it is neither reused nor overwritten."""

@@ -218,13 +218,16 @@ class BabblingData:
             keep[idx[: k * (len(idx) // n_lines)]] = True
         return BabblingData(self.X[keep], self.tau[keep], self.x_ee[keep], self.session[keep])
 
-    def save(self, path) -> None:
-        save_npz_atomic(path, X=self.X, tau=self.tau, x_ee=self.x_ee, session=self.session)
+    def save(self, path, owner: str | None = None) -> None:
+        """Write the samples atomically; ``owner``: the cache key in a store."""
+        arrays = dict(X=self.X, tau=self.tau, x_ee=self.x_ee, session=self.session)
+        save_npz_atomic(path, owner=owner, **arrays)
 
     @classmethod
-    def load(cls, path) -> BabblingData:
-        """Read a file written by :meth:`save`, verified (CorruptFileError if it does not fit)."""
-        a = load_npz_checked(path, ("X", "tau", "x_ee", "session"))
+    def load(cls, path, owner: str | None = None) -> BabblingData:
+        """Read a file written by :meth:`save`, verified (CorruptFileError if it does not fit;
+        with ``owner``, also if it belongs to another: ``storage.load_npz_checked``)."""
+        a = load_npz_checked(path, ("X", "tau", "x_ee", "session"), owner)
         m = len(a["X"])
         ok = (
             a["X"].ndim == 2

@@ -4,7 +4,10 @@ Every file is written to a temporary name and renamed into place, so an interrup
 leaves a half-written file behind. Run records (JSON) and arrays (``.npz``) carry a SHA-256 of
 their content, and the readers here verify it: a truncated, edited or foreign file raises
 :class:`~interrobot.exceptions.CorruptFileError` (one line naming the file and the problem),
-never a traceback from the zip or JSON parser.
+never a traceback from the zip or JSON parser. A store's files also name what they belong to (a
+run key or a cache key) inside the checksummed content, and a reader that says what it expects
+(``owner=``) refuses a file of another owner or without a checksum: a file renamed or swapped
+is never taken for another.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
-from interrobot.exceptions import CorruptFileError
+from interrobot.exceptions import CorruptFileError, OlderStoreFileError
 
 
 @contextlib.contextmanager
@@ -40,6 +43,10 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[str]:
 NPZ_CHECKSUM = "__sha256__"
 #: Name of the checksum field of a record written by :func:`write_record`.
 RECORD_CHECKSUM = "sha256"
+#: Name of the array naming what an ``.npz`` belongs to (:func:`save_npz_atomic`'s ``owner``).
+NPZ_OWNER = "__owner__"
+#: Name of the field naming the run a record belongs to (its key).
+RECORD_OWNER = "key"
 
 
 def npz_checksum(arrays: dict[str, np.ndarray]) -> str:
@@ -52,21 +59,27 @@ def npz_checksum(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def save_npz_atomic(path: str | os.PathLike, **arrays) -> None:
-    """``np.savez`` (uncompressed, standard NumPy format) with a checksum array, atomically."""
+def save_npz_atomic(path: str | os.PathLike, *, owner: str | None = None, **arrays) -> None:
+    """``np.savez`` (uncompressed, standard NumPy format) with a checksum array, atomically;
+    ``owner`` (a run or cache key) is stored as an array and so covered by the checksum."""
     arrays = {k: np.asarray(v) for k, v in arrays.items()}
+    if owner is not None:
+        arrays[NPZ_OWNER] = np.array(owner)
     with atomic_path(path, ".npz") as tmp:
         np.savez(tmp, **arrays, **{NPZ_CHECKSUM: np.array(npz_checksum(arrays))})
 
 
 def load_npz_checked(
-    path: str | os.PathLike, required: Sequence[str] = ()
+    path: str | os.PathLike, required: Sequence[str] = (), owner: str | None = None
 ) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz``, its checksum verified when it has one and ``required`` names
-    present; the checksum array itself is not returned.
+    present; the checksum and owner arrays themselves are not returned. With ``owner``, the file
+    must have a checksum and name that owner.
 
     Raises:
-        CorruptFileError: unreadable, truncated, foreign, edited or missing an array.
+        CorruptFileError: unreadable, truncated, foreign, edited, missing an array, or (with
+            ``owner``) without a checksum or of another owner.
+        OlderStoreFileError: (with ``owner``) intact but naming no owner (an older version's).
     """
     path = os.fspath(path)
     try:
@@ -79,10 +92,25 @@ def load_npz_checked(
     stored = arrays.pop(NPZ_CHECKSUM, None)
     if stored is not None and str(stored) != npz_checksum(arrays):
         raise CorruptFileError(f"{path}: checksum mismatch (the file was changed after writing)")
+    found = arrays.pop(NPZ_OWNER, None)
+    if owner is not None:
+        check_owner(path, stored is not None, None if found is None else str(found), owner)
     missing = [k for k in required if k not in arrays]
     if missing:
         raise CorruptFileError(f"{path}: missing array(s) {', '.join(missing)}")
     return arrays
+
+
+def check_owner(path: str, has_checksum: bool, found: str | None, owner: str) -> None:
+    """A store file is trusted only with a checksum and naming ``owner`` inside it."""
+    if not has_checksum:
+        raise CorruptFileError(f"{path}: no checksum, so its content cannot be verified")
+    if found is None:
+        raise OlderStoreFileError(
+            f"{path}: names no run (written before store files named what they belong to)"
+        )
+    if found != owner:
+        raise CorruptFileError(f"{path}: belongs to {found!r}, not {owner!r} (moved or renamed)")
 
 
 def _why(exc: BaseException) -> str:
@@ -130,12 +158,14 @@ def write_record(path: str | os.PathLike, obj: dict) -> None:
     write_json(path, {**obj, RECORD_CHECKSUM: _record_digest(obj)})
 
 
-def read_record(path: str | os.PathLike) -> dict:
+def read_record(path: str | os.PathLike, owner: str | None = None) -> dict:
     """A record written by :func:`write_record`, its checksum verified (a record without one, as
-    0.1.0 wrote them, is returned as read).
+    0.1.0 wrote them, is returned as read unless ``owner`` is given). With ``owner`` (a run key)
+    the record must have a checksum and, if it names its key, name that one.
 
     Raises:
-        CorruptFileError: unreadable, not a JSON object, or changed after writing.
+        CorruptFileError: unreadable, not a JSON object, changed after writing, or (with
+            ``owner``) without a checksum or of another run.
     """
     path = os.fspath(path)
     try:
@@ -148,6 +178,9 @@ def read_record(path: str | os.PathLike) -> dict:
         raise CorruptFileError(f"{path}: a record must be a JSON object, got {type(obj).__name__}")
     if RECORD_CHECKSUM in obj and obj[RECORD_CHECKSUM] != _record_digest(obj):
         raise CorruptFileError(f"{path}: checksum mismatch (the record was changed after writing)")
+    if owner is not None:
+        # A record has always named its run by its spec (checked by the store); the key too.
+        check_owner(path, RECORD_CHECKSUM in obj, str(obj.get(RECORD_OWNER, owner)), owner)
     return obj
 
 

@@ -35,7 +35,7 @@ from interrobot.engine.interrupts import (
 )
 from interrobot.engine.runs import run
 from interrobot.engine.spec import BASELINE, RunSpec
-from interrobot.engine.store import CorruptStoreWarning, Store
+from interrobot.engine.store import ISSUED_ONCE, CorruptStoreWarning, Store, older_store_once
 from interrobot.exceptions import HealthWarning, InterrobotError, VelocityLimitWarning
 from interrobot.registry import import_plugins, plugin_modules
 from interrobot.robots import get_spec
@@ -92,9 +92,11 @@ class _WarnOnce:
 
     def __call__(self, found) -> None:
         for category, message, filename, lineno in found or ():
-            if (category, message) not in self.seen:
-                self.seen.add((category, message))
-                warnings.warn_explicit(message, category, filename, lineno)
+            if (category, message) in self.seen or message in ISSUED_ONCE:
+                continue
+            self.seen.add((category, message))
+            older_store_once(message)  # an older store's warning: once in this process too
+            warnings.warn_explicit(message, category, filename, lineno)
 
 
 def stages(specs: Iterable[RunSpec]) -> tuple[list[Task], list[Task]]:

@@ -71,8 +71,7 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
     record["health"] = assess(robot, traj, learner, result, spec.key, prepared.stats)
     for message in record["health"]["warnings"]:
         warnings.warn(HealthWarning(message), stacklevel=2)
-    result.first_log.save(store.first_log_path(spec))
-    result.last_log.save(store.last_log_path(spec))
+    store.save_logs(spec, result.first_log, result.last_log)
     if spec.init == BASELINE:
         store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:

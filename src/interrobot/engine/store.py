@@ -24,16 +24,50 @@ import numpy as np
 
 from interrobot.control import TrialLog
 from interrobot.engine.spec import BASELINE, RunSpec
-from interrobot.exceptions import CorruptFileError, StaleRunError
+from interrobot.exceptions import CorruptFileError, OlderStoreFileError, StaleRunError
 from interrobot.learners import LEARNERS, declared_settings, make_learner
 from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot, robot_key
 from interrobot.scenarios import star_key, star_spec, star_trajectory
-from interrobot.storage import json_text, load_npz_checked, read_record, save_npz_atomic
+from interrobot.storage import (
+    RECORD_CHECKSUM,
+    RECORD_OWNER,
+    check_owner,
+    json_text,
+    load_npz_checked,
+    read_record,
+    save_npz_atomic,
+)
 
 
 class CorruptStoreWarning(UserWarning):
     """A store file failed verification; it is recomputed."""
+
+
+#: The one warning about a store's files written before they named their run (per store).
+OLDER_STORE = (
+    "store {root}: its files were written by an older interrobot and do not name the run they "
+    "belong to, so they are not trusted; recomputing the runs that read them"
+)
+# The older-store warnings this process issued (the runner's _WarnOnce skips them too).
+ISSUED_ONCE: set[str] = set()
+
+
+def older_store_once(message: str) -> bool:
+    """Whether ``message`` is an older store's warning not yet issued by this process (it is
+    then counted as issued): one line per store, whichever process meets its files first."""
+    head, tail = OLDER_STORE.split("{root}")
+    if message in ISSUED_ONCE or not (message.startswith(head) and message.endswith(tail)):
+        return False
+    ISSUED_ONCE.add(message)
+    return True
+
+
+def file_owner(path: str) -> str:
+    """What a store file names inside itself as its owner: its file name without ``.npz``, which
+    holds its run key (``logs/KEY_first.npz``, ``cache/experience_KEY.npz``) or cache key
+    (``cache/babble_ROBOT_seedN.npz``)."""
+    return os.path.basename(path).removesuffix(".npz")
 
 
 #: A temporary file of :func:`interrobot.storage.atomic_path`: ``NAME.tmp-PID[SUFFIX]``.
@@ -117,9 +151,14 @@ class Store:
             for sub in FOLDERS:
                 remove_stale_tmp(self.path(sub))
 
-    def _corrupt(self, path: str, why: str) -> None:
-        """Report a file that failed verification once, and move it aside (it is recomputed)."""
-        if path not in self._reported:
+    def _corrupt(self, path: str, why: str | CorruptFileError) -> None:
+        """Report a file that failed verification once, and move it aside (it is recomputed).
+        Files of an older store are reported once for the whole store."""
+        if isinstance(why, OlderStoreFileError):
+            message = OLDER_STORE.format(root=self.root)
+            if older_store_once(message):
+                warnings.warn(message, CorruptStoreWarning, stacklevel=3)
+        elif path not in self._reported:
             self._reported.add(path)
             warnings.warn(f"{why}; recomputing it", CorruptStoreWarning, stacklevel=3)
         try:
@@ -142,15 +181,20 @@ class Store:
         path = self.babbling_path(robot, seed, planar)
         if os.path.exists(path):
             try:
-                return BabblingData.load(path)
+                return BabblingData.load(path, file_owner(path))
             except CorruptFileError as exc:
-                self._corrupt(path, str(exc))
+                self._corrupt(path, exc)
         rng = np.random.default_rng([seed, 0xBABB1E])
         stars = [star_spec(robot, star_key(robot, s, planar)) for s in ("1", "2")]
         lines = babbling_lines(stars, rng, n_lines=BABBLE_LINES, planar=planar)
         data = babble(load_robot(robot), stars, lines, line_time=LINE_TIME)
-        data.save(path)
+        self.save_babbling(robot, seed, planar, data)
         return data
+
+    def save_babbling(self, robot: str, seed: int, planar: bool, data: BabblingData) -> None:
+        """Store ``data`` as ``robot``'s babbling of ``seed``, naming its cache key inside."""
+        path = self.babbling_path(robot, seed, planar)
+        data.save(path, file_owner(path))
 
     # -- runs -----------------------------------------------------------------------------
     def result_path(self, spec: RunSpec) -> str:
@@ -166,8 +210,10 @@ class Store:
         try:
             rec = read_record(path)
             _check_record(rec, spec, path)
+            owner = str(rec.get(RECORD_OWNER, spec.key))  # its spec is the run (checked above)
+            check_owner(path, RECORD_CHECKSUM in rec, owner, spec.key)
             _check_learner_settings(rec, spec, path)
-            TrialLog.load(self.first_log_path(spec))
+            self.first_log(spec)
             if spec.init == BASELINE:
                 self._load_experience(spec)
         except FileNotFoundError as exc:
@@ -176,7 +222,7 @@ class Store:
             )
             return None
         except CorruptFileError as exc:
-            self._corrupt(path, str(exc))
+            self._corrupt(path, exc)
             return None
         return rec
 
@@ -200,7 +246,8 @@ class Store:
         return self.path("cache", "experience_" + spec.key + ".npz")
 
     def save_experience(self, spec: RunSpec, X: np.ndarray, tau: np.ndarray) -> None:
-        save_npz_atomic(self.experience_path(spec), X=X, tau=tau)
+        path = self.experience_path(spec)
+        save_npz_atomic(path, owner=file_owner(path), X=X, tau=tau)
 
     def experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
         """All samples of a finished scratch run (the source's shareable experience);
@@ -214,7 +261,7 @@ class Store:
 
     def _load_experience(self, spec: RunSpec) -> tuple[np.ndarray, np.ndarray]:
         path = self.experience_path(spec)
-        a = load_npz_checked(path, ("X", "tau"))
+        a = load_npz_checked(path, ("X", "tau"), file_owner(path))
         X, tau = a["X"], a["tau"]
         ok = X.ndim == 2 and tau.ndim == 2 and len(X) == len(tau) and X.shape[1] == 3 * tau.shape[1]
         if (
@@ -229,7 +276,13 @@ class Store:
         return self.path("logs", spec.key + "_first.npz")
 
     def first_log(self, spec: RunSpec) -> TrialLog:
-        return TrialLog.load(self.first_log_path(spec))
+        path = self.first_log_path(spec)
+        return TrialLog.load(path, file_owner(path))
+
+    def save_logs(self, spec: RunSpec, first: TrialLog, last: TrialLog) -> None:
+        """The run's first- and last-trial logs, each naming itself (:func:`file_owner`)."""
+        for log, path in ((first, self.first_log_path(spec)), (last, self.last_log_path(spec))):
+            log.save(path, file_owner(path))
 
     def last_log_path(self, spec: RunSpec) -> str:
         return self.path("logs", spec.key + "_last.npz")
@@ -242,7 +295,7 @@ class Store:
                 f"run {spec.key!r} in {self.root!r} has no last-trial log (it was made by an "
                 "older version): rerun it in a new store"
             )
-        return TrialLog.load(path)
+        return TrialLog.load(path, file_owner(path))
 
 
 def _check_record(rec: dict, spec: RunSpec, path: str) -> None:

@@ -107,7 +107,7 @@ def test_correspondences_use_only_the_first_k_lines(store, tmp_path):
         X, tau = d.X.copy(), d.tau.copy()
         X[late] += rng.normal(size=X[late].shape)
         tau[late] += rng.normal(size=tau[late].shape)
-        BabblingData(X, tau, d.x_ee, d.session).save(other.babbling_path(robot, 0, True))
+        other.save_babbling(robot, 0, True, BabblingData(X, tau, d.x_ee, d.session))
     X_k2, tau_k2, stats2 = transferred_samples(other, spec)
     np.testing.assert_array_equal(X_k2, X_k)
     np.testing.assert_array_equal(tau_k2, tau_k)
