@@ -159,3 +159,36 @@ def test_older_store_is_recomputed_with_one_warning(copy, clean, workers):
     assert "written by an older interrobot" in texts[0]
     # Recomputed: every file names its owner again, and a second rerun warns of nothing.
     assert _rerun(Store(copy.root), clean[1]) == []
+
+
+# ------------------------------------------- item 3: the learner kept in the store's learners/
+
+
+@pytest.mark.parametrize("cut", ["truncated", "empty", "foreign"])
+def test_broken_stored_learner_is_recomputed_not_copied(tmp_path, cut):
+    """The issue's case: ``learn --init random`` rerun after its stored learner was truncated
+    exited 0 and copied the broken file to learner.npz on every rerun."""
+    from interrobot.cli import main
+    from interrobot.learners.lwpr import LWPR
+
+    out = tmp_path / "L"
+    argv = ["learn", "arm3", "--init", "random", "--trials", "5", "--out", str(out)]
+    assert main(argv) == 0
+    good = (out / "learner.npz").read_bytes()
+    (kept,) = (out / "learners").iterdir()
+    assert kept.read_bytes() == good
+    broken = {"truncated": good[: len(good) // 2], "empty": b"", "foreign": b"not a model"}[cut]
+    kept.write_bytes(broken)
+    for rerun in range(2):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert main(argv) == 0
+        warned = [str(w.message) for w in caught if issubclass(w.category, CorruptStoreWarning)]
+        assert all("\n" not in w for w in warned), warned
+        if rerun == 0:  # reported once, in one line naming the file; then recomputed
+            assert len(warned) == 1 and f"{kept}: not a readable lwpr learner file" in warned[0]
+            assert (tmp_path / "L" / "learners" / (kept.name + ".corrupt")).exists()
+        else:
+            assert warned == []
+        assert kept.read_bytes() == good == (out / "learner.npz").read_bytes()
+        LWPR.load(out / "learner.npz")

@@ -279,7 +279,7 @@ def warm_up_learners(names) -> None:
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
     """A run (or its stored record) with a progress bar over its trials."""
 
-    if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
+    if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
         return store.load(spec)
     import warnings
 

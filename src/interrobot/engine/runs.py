@@ -5,7 +5,6 @@ record last (its presence in the :class:`~interrobot.engine.store.Store` means "
 
 from __future__ import annotations
 
-import os
 import time
 import warnings
 from collections.abc import Sequence
@@ -36,10 +35,11 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         spec: The run.
         progress: Called as ``progress(trial, metrics)`` after each trial.
         learner_path: Also save the trained learner there (its own format, else a pickle),
-            before the record; a finished run is redone if that file is missing. ``learn`` and
-            ``transfer`` pass ``store.learner_path(spec)``, so the file belongs to the run.
+            before the record; a finished run is redone if that file is missing or does not
+            load back (``Store.has_learner``). ``learn`` and ``transfer`` pass
+            ``store.learner_path(spec)``, so the file belongs to the run.
     """
-    if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
+    if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
         return store.load(spec)
     entry = INITS.get(spec.init)
     robot = load_robot(spec.target)

@@ -25,7 +25,7 @@ import numpy as np
 from interrobot.control import TrialLog
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.exceptions import CorruptFileError, OlderStoreFileError, StaleRunError
-from interrobot.learners import LEARNERS, declared_settings, make_learner
+from interrobot.learners import LEARNERS, declared_settings, load_learner, make_learner
 from interrobot.learning import BABBLE_LINES, LINE_TIME, BabblingData, babble, babbling_lines
 from interrobot.robots import load_robot, robot_key
 from interrobot.scenarios import star_key, star_spec, star_trajectory
@@ -241,6 +241,18 @@ class Store:
         the record of that key."""
         ext = os.path.splitext(LEARNERS.get(spec.learner).file_name)[1]
         return self.path("learners", spec.key + ext)
+
+    def has_learner(self, spec: RunSpec, path: str) -> bool:
+        """Whether the trained learner of ``spec`` at ``path`` (``learner_path``) is there and
+        loads back; a file that does not is reported once and set aside (the run is redone)."""
+        try:
+            load_learner(path, spec.learner)
+        except FileNotFoundError:
+            return False
+        except CorruptFileError as exc:
+            self._corrupt(path, exc)
+            return False
+        return True
 
     def experience_path(self, spec: RunSpec) -> str:
         return self.path("cache", "experience_" + spec.key + ".npz")

@@ -17,7 +17,12 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from interrobot.exceptions import InvalidParameterError, MissingAbilityError
+from interrobot.exceptions import (
+    CorruptFileError,
+    InterrobotError,
+    InvalidParameterError,
+    MissingAbilityError,
+)
 from interrobot.registry import Registry
 from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
@@ -73,8 +78,7 @@ class Learner(Protocol):
 def abilities_of(learner: Any) -> frozenset[Ability]:
     """The abilities a learner declares (none for an estimator that declares none: nothing is
     guessed from its methods)."""
-    declared = getattr(type(learner), "abilities", frozenset())
-    return frozenset(Ability(a) for a in declared)
+    return abilities_of_class(type(learner))
 
 
 def require(learner: Any, ability: Ability, who: str) -> None:
@@ -234,6 +238,42 @@ def save_learner(learner: Learner, path: str | os.PathLike) -> None:
         return
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         pickle.dump(learner, f)
+
+
+#: How an ``.npz`` (a zip archive) begins; :func:`save_learner`'s pickles do not.
+_ZIP_MAGIC = b"PK"
+
+
+def load_learner(path: str | os.PathLike, name: str) -> Any:
+    """The learner :func:`save_learner` wrote to ``path`` for the registered learner (or
+    variant) ``name``: its class's ``load`` (the file's own checks) for an archive of a learner
+    that can save, else the pickle.
+
+    Raises:
+        CorruptFileError: empty, truncated, or not a learner file (one line naming the file).
+        FileNotFoundError: no such file.
+    """
+    path = os.fspath(path)
+    estimator = LEARNERS.get(name).estimator
+    with open(path, "rb") as f:
+        head = f.read(len(_ZIP_MAGIC))
+    try:
+        if head == _ZIP_MAGIC and Ability.SAVE in abilities_of_class(estimator):
+            return estimator.load(path)
+        with open(path, "rb") as f:
+            return pickle.load(f)  # noqa: S301 - the store's own file, written by save_learner
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # any failure to read it back means the file is not usable
+        why = (str(exc).strip().splitlines() or [""])[0].removeprefix(f"{path}: ")
+        if not isinstance(exc, InterrobotError):  # a parser's: say which
+            why = f"{type(exc).__name__}: {why}" if why else type(exc).__name__
+        raise CorruptFileError(f"{path}: not a readable {name} learner file ({why})") from None
+
+
+def abilities_of_class(cls: type | None) -> frozenset[Ability]:
+    """The abilities a learner class declares (none for None or a class declaring none)."""
+    return frozenset(Ability(a) for a in getattr(cls, "abilities", frozenset()))
 
 
 def n_receptive_fields(learner: Learner) -> list[int] | None:
