@@ -1,7 +1,8 @@
 """Helpers for judging an experiment's claims against the measured results by stated rules.
 
 Verdicts: "reproduced" (the rule holds), "partly" (the direction holds, the size does not; a
-saving counts only if its mean exceeds its spread over seeds), "not reproduced". A claim whose
+saving counts only if its mean exceeds its spread over seeds), "not reproduced", "not testable
+(why)" (the runs cannot test it, e.g. LPA that chose one cluster is PA). A claim whose
 cells the grid did not run is left out. Each experiment's own claims live beside its
 registration, in its study (:mod:`interrobot.studies`).
 """

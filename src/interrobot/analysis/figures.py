@@ -36,7 +36,9 @@ def learning_curve_figures(groups: Groups, experiment: Experiment, out: str) -> 
         fig, axes = plt.subplots(1, len(tgts), figsize=(6 * len(tgts), 4.2), squeeze=False)
         for ax, target in zip(axes[0], tgts, strict=True):
             _learning_panel(ax, groups, experiment, target, star)
-        fig.suptitle(f"{experiment.name}: Star {star} (mean and min-max over seeds)")
+        n = max((len(g.records) for g in groups.values() if g.target in tgts), default=0)
+        spread = "mean and min-max over seeds" if n > 1 else "one seed"
+        fig.suptitle(f"{experiment.name}: Star {star} ({spread})")
         path = os.path.join(out, f"{experiment.name}_star{star}_learning.png")
         save_figure(fig, path)
         paths.append(path)

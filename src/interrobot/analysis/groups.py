@@ -136,6 +136,10 @@ def mean_trials(values: list[int | None], max_trials: int) -> tuple[float, float
 
 
 def fmt_trials(mean: float, sd: float, n_fail: int, n: int) -> str:
+    """Trials to converge over ``n`` seeds: ``>N`` when none converged within its N trials
+    (``mean`` is then N), ``≥mean ± sd`` when some did not (a lower bound), no spread for one."""
+    if n_fail and n_fail == n:
+        return f">{mean:.0f}"
     text = f"{mean:.1f}" if n > 1 else f"{mean:.0f}"
     if n > 1:
         text += f" ± {sd:.1f}"

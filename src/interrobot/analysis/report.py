@@ -13,7 +13,13 @@ from dataclasses import dataclass
 from interrobot.analysis.experiment import Experiment
 from interrobot.analysis.figures import learning_curve_figures
 from interrobot.analysis.groups import Groups, group_records
-from interrobot.analysis.tables import detail_table, sensitivity_table, table_ii
+from interrobot.analysis.tables import (
+    detail_table,
+    experiment_cells,
+    last_trial_label,
+    sensitivity_table,
+    table_ii,
+)
 from interrobot.engine.store import Store, pid_alive
 from interrobot.storage import write_csv, write_json
 
@@ -37,22 +43,32 @@ def standard_sections(ctx: ReportContext, exp: Experiment) -> tuple[list[str], l
 
     rows, md = table_ii(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_table.csv"), rows)
+    spread = "mean ± s.d. over seeds" if _n_seeds(ctx.groups, exp) > 1 else "one seed"
+    stars = "both stars'" if len(exp.stars) == 2 else f"Star {', '.join(exp.stars)}'s"
     title = "Table II" if exp.paper_table else "Trials to converge and training time"
     lines = [
-        f"**{title}** (trials to converge, mean ± s.d. over seeds; total time = both stars' "
-        "trials × trial length, plus babbling for random and transfer; saving vs scratch):",
+        f"**{title}** (trials to converge, {spread}; total time = {stars} trials × trial "
+        "length, plus babbling for random and transfer; saving vs scratch; >N or ≥: runs not "
+        "converged within their N trials, so the time is a lower bound (≥) and the saving a "
+        "bound, ≤ (≥ where scratch did not converge)):",
         "",
         md,
         "",
     ]
     detail_rows, detail_md = detail_table(ctx.groups, exp)
     write_csv(os.path.join(ctx.out, f"{exp.name}_runs.csv"), detail_rows)
-    lines += ["Per star (mean ± s.d. over seeds; trial 30 = the last trial):", "", detail_md, ""]
+    last = last_trial_label(experiment_cells(ctx.groups, exp))
+    lines += [f"Per star ({spread}; {last} = the last trial):", "", detail_md, ""]
     lines += [
         f"![{ctx.name(f)}]({ctx.name(f)})" for f in learning_curve_figures(ctx.groups, exp, ctx.out)
     ]
     lines.append("")
     return lines, rows
+
+
+def _n_seeds(groups, exp: Experiment) -> int:
+    """The most seeds of a cell of the experiment (1: the report shows no spread)."""
+    return max((len(g.records) for g in experiment_cells(groups, exp)), default=0)
 
 
 def judge_claims(
@@ -128,8 +144,9 @@ def _write_report(
     for exp in experiments:
         own = ReportContext(store, exp.own_groups(ctx.groups, learner), out)
         lines, summary[exp.name] = (exp.report or standard_sections)(own, exp)
+        stop = "" if exp.claim.endswith((".", "?", "!")) else "."  # not "?."
         sections.append(
-            "\n".join([f"## {exp.name}: {exp.title}", "", f"Paper: {exp.claim}.", "", *lines])
+            "\n".join([f"## {exp.name}: {exp.title}", "", f"Paper: {exp.claim}{stop}", "", *lines])
         )
     claims = judge_claims(ctx.groups, experiments, learner)
     sens_rows, sens_md = sensitivity_table(ctx.groups, experiments, learner)

@@ -61,40 +61,47 @@ def cell_times(groups: Groups, cells: list[Group]) -> np.ndarray:
 
 
 def table_ii(groups: Groups, experiment: Experiment) -> tuple[list[dict], str]:
-    """Table II rows per target robot and init, and its Markdown."""
+    """Table II rows per target robot and init, and its Markdown: a column per star of the
+    experiment. A run that did not converge within its trials counts them (a lower bound), so
+    its cell is marked censored (``>N`` all seeds, ``≥`` some), its time a lower bound ``≥``
+    and its saving an upper bound ``≤`` (``≥`` where scratch is censored)."""
+    stars = " | ".join(f"trials Star {s}" for s in experiment.stars)
     rows, md = (
         [],
         [
-            "| target | init | trials Star 1 | trials Star 2 | total time [s] | saving | "
+            f"| target | init | {stars} | total time [s] | saving | "
             "paper trials | paper time [s] | paper saving |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "|---|---|" + "---|" * len(experiment.stars) + "---|---|---|---|---|",
         ],
     )
     for target in targets(groups, experiment):
-        scratch_time = None
+        scratch_time, scratch_censored = None, False
         for init in experiment.inits:
             cells = [cell(groups, experiment, target, s, init) for s in experiment.stars]
             if any(g is None for g in cells):
                 continue
             times = cell_times(groups, cells)
+            row = _table_ii_row(groups, experiment, target, init, cells, times, None)
             if not INITS.get(init).seeded:
-                scratch_time = times.mean()
+                scratch_time, scratch_censored = times.mean(), row["not_converged_runs"] > 0
             sav = None if init == BASELINE else saving(times, scratch_time)
-            row = _table_ii_row(groups, experiment, target, init, cells, times, sav)
+            if sav is not None:
+                row["saving_pct_mean"], row["saving_pct_sd"] = float(sav.mean()), float(sav.std())
             rows.append(row)
-            md.append(_table_ii_line(row, experiment, times, sav))
+            md.append(_table_ii_line(row, experiment, times, sav, scratch_censored))
     return rows, "\n".join(md)
 
 
 def _table_ii_row(groups, experiment, target, init, cells, times, sav) -> dict:
     n_seeds = len(cells[0].records)
-    trials = []
+    trials, not_converged = [], 0
     for g in cells:
         m, sd, n_fail = mean_trials(
             convergence(g, scratch_group(groups, target, g.star, experiment.planar, g.learner)),
             g.n_trials,
         )
         trials.append(fmt_trials(m, sd, n_fail, n_seeds))
+        not_converged += n_fail
     paper = experiment.paper_table.get(target, {}).get(
         "transfer" if INITS.get(init).needs_source else init
     )
@@ -110,12 +117,23 @@ def _table_ii_row(groups, experiment, target, init, cells, times, sav) -> dict:
         "paper_trials": None if paper is None else list(paper[0]),
         "paper_time_s": None if paper is None else paper[1],
         "paper_saving_pct": None if paper is None else paper[2],
+        # runs (seed × star) that did not converge: their trials are a lower bound
+        "not_converged_runs": not_converged,
     }
 
 
-def _table_ii_line(row: dict, experiment: Experiment, times, sav) -> str:
+def _table_ii_line(row: dict, experiment: Experiment, times, sav, scratch_censored=False) -> str:
+    """One Markdown row; no spread for one seed; censored times and savings marked as bounds."""
     trials = " | ".join(row[f"trials_star{s}"] for s in experiment.stars)
-    s = "–" if sav is None else f"{sav.mean():.1f} % ± {sav.std():.1f}"
+    n = row["seeds"]
+    censored = row["not_converged_runs"] > 0
+    time = ("≥" if censored else "") + _mean_sd(times, n)
+    if sav is None:
+        s = "–"
+    elif censored and scratch_censored:
+        s = _mean_sd(sav, n, " %") + " (censored both ways)"
+    else:
+        s = ("≤" if censored else "≥" if scratch_censored else "") + _mean_sd(sav, n, " %")
     ptr = (
         "–"
         if row["paper_trials"] is None
@@ -125,8 +143,14 @@ def _table_ii_line(row: dict, experiment: Experiment, times, sav) -> str:
     psav = "–" if row["paper_saving_pct"] is None else f"{row['paper_saving_pct']} %"
     return (
         f"| {row['target']} | {label(row['init'])} | {trials} | "
-        f"{times.mean():.1f} ± {times.std():.1f} | {s} | {ptr} | {ptime} | {psav} |"
+        f"{time} | {s} | {ptr} | {ptime} | {psav} |"
     )
+
+
+def _mean_sd(values, n: int, unit: str = "") -> str:
+    """``mean[unit] ± sd`` over ``n`` seeds, the mean alone for one seed (no spread to show)."""
+    v = np.asarray(values, dtype=float)
+    return f"{v.mean():.1f}{unit}" + (f" ± {v.std():.1f}" if n > 1 else "")
 
 
 def experiment_cells(groups: Groups, experiment: Experiment) -> list[Group]:
@@ -146,20 +170,29 @@ def experiment_cells(groups: Groups, experiment: Experiment) -> list[Group]:
 
 
 def detail_table(groups: Groups, experiment: Experiment) -> tuple[list[dict], str]:
-    """Per (target, star, init): first-trial and final error, trials to converge, map error."""
+    """Per (target, star, init): first-trial and final error, trials to converge, map error;
+    the final trial's column names its number (``last trial`` where the cells differ)."""
+    cells = experiment_cells(groups, experiment)
+    last = last_trial_label(cells)
     rows, md = (
         [],
         [
-            "| target | star | init | trial 1 [mm] | trial 30 [mm] | trials to converge | "
+            f"| target | star | init | trial 1 [mm] | {last} [mm] | trials to converge | "
             "first trial ≤ θ | peak τ trial 1 | map held-out nMSE | LPA clusters |",
             "|---|---|---|---|---|---|---|---|---|---|",
         ],
     )
-    for g in experiment_cells(groups, experiment):
+    for g in cells:
         row, cells = _detail_row(groups, g)
         rows.append(row)
         md.append("| " + " | ".join(cells) + " |")
     return rows, "\n".join(md)
+
+
+def last_trial_label(cells: list[Group]) -> str:
+    """``trial N`` when every cell ran N trials, else ``last trial``."""
+    n = {g.n_trials for g in cells}
+    return f"trial {n.pop()}" if len(n) == 1 else "last trial"
 
 
 def _detail_row(groups: Groups, g: Group) -> tuple[dict, list[str]]:

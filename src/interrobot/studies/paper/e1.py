@@ -144,13 +144,17 @@ def _linear_suffices(groups, exp):
         return []
     diff = float(np.mean(pa) - np.mean(lpa))
     ks = record_values(groups, local, "lpa_n_clusters")
+    if ks == [1]:  # LPA with one cluster is PA: the runs compare PA with itself
+        verdict = "not testable (LPA chose K = 1 in every run: it is PA there)"
+    else:
+        verdict = "reproduced" if abs(diff) <= 2 else "not reproduced"
     return [
         claim(
             "Linear maps suffice: PA and LPA transfer about equally well",
             "PA ≈ LPA (PA slightly better early in Star 1)",
             f"mean trials PA {np.mean(pa):.1f}, LPA {np.mean(lpa):.1f}; LPA's validated "
             f"numbers of clusters: {', '.join(map(str, ks))}",
-            "reproduced" if abs(diff) <= 2 else "not reproduced",
+            verdict,
         )
     ]
 

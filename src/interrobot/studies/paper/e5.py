@@ -53,8 +53,9 @@ def report(ctx, exp: Experiment):
     for r in rows:
         trials = fmt_trials(r["trials_mean"], r["trials_sd"], r["not_converged"], r["seeds"])
         md.append(
-            f"| {r['latent_dim']} | {trials} | {r['first_error_mm']:.2f} ± "
-            f"{r['first_error_sd_mm']:.2f} | {r['map_heldout_nmse']:.3f} |"
+            f"| {r['latent_dim']} | {trials} | {r['first_error_mm']:.2f}"
+            + (f" ± {r['first_error_sd_mm']:.2f}" if r["seeds"] > 1 else "")
+            + f" | {r['map_heldout_nmse']:.3f} |"
         )
     return [*md, "", f"![{exp.name}]({ctx.name(fig)})", ""], rows
 
