@@ -50,26 +50,7 @@ def add_parser(sub) -> None:
         help=f"{' '.join(names)} (default: {default}; the others, beyond the paper, by name)",
     )
     p.add_argument("--quick", action="store_true", help="headline result only (E1, youbot)")
-    p.add_argument(
-        "--target",
-        default=None,
-        metavar="CARD",
-        help="instead of the paper's experiments: the E1 grid (scratch, random, transfer-pa) "
-        "with this robot (a card path or a robot name) as target",
-    )
-    p.add_argument(
-        "--source", default=None, help="source robot of --target's grid (default youbot)"
-    )
-    p.add_argument(
-        "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
-    )
-    p.add_argument(
-        "--latent-dim",
-        type=latent_dim_type,
-        default=None,
-        help="latent dimension d of --target's grid, at most 4 × the smaller robot's joints "
-        "(default 16, lowered to that bound where a robot has fewer than 4 joints)",
-    )
+    _add_target_options(p)
     p.add_argument(
         "--seeds",
         type=seeds_type,
@@ -95,6 +76,30 @@ def add_parser(sub) -> None:
     add_source_trials(p)
     p.add_argument("--out", default="results/reproduce", help="output folder")
     p.set_defaults(func=run)
+
+
+def _add_target_options(p) -> None:
+    """--target and what shapes its grid."""
+    p.add_argument(
+        "--target",
+        default=None,
+        metavar="CARD",
+        help="instead of the paper's experiments: the E1 grid (scratch, random, transfer-pa) "
+        "with this robot (a card path or a robot name) as target",
+    )
+    p.add_argument(
+        "--source", default=None, help="source robot of --target's grid (default youbot)"
+    )
+    p.add_argument(
+        "--star", choices=["1", "2"], default=None, help="one star only (--target's grid)"
+    )
+    p.add_argument(
+        "--latent-dim",
+        type=latent_dim_type,
+        default=None,
+        help="latent dimension d of --target's grid, at most 4 × the smaller robot's joints "
+        "(default 16, lowered to that bound where a robot has fewer than 4 joints)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
