@@ -234,10 +234,22 @@ def _detail_row(groups: Groups, g: Group) -> tuple[dict, list[str]]:
         fmt_trials(m, sd, n_fail, n),
         fmt_trials(rm, rsd, r_fail, n),
         f"{peak.mean():.0f} %",
-        "–" if not nmse else f"{np.mean(nmse):.3f}",
+        fmt_nmse(nmse),
         "–" if not ks else ", ".join(map(str, ks)),
     ]
     return row, cells
+
+
+#: A map's held-out nMSE above this explains less than half the target's variance.
+POOR_NMSE = 0.5
+
+
+def fmt_nmse(values: list[float]) -> str:
+    """A map's mean held-out nMSE, said to be poor above :data:`POOR_NMSE` (– without a map)."""
+    if not values:
+        return "–"
+    v = float(np.mean(values))
+    return f"{v:.3f}" + (f" (poor: > {POOR_NMSE})" if v > POOR_NMSE else "")
 
 
 def sensitivity_table(

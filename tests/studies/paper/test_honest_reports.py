@@ -4,6 +4,8 @@ testable where LPA chose one cluster (it is PA then). Synthetic records with kno
 
 from __future__ import annotations
 
+import dataclasses
+
 from interrobot.analysis.experiment import EXPERIMENTS
 from interrobot.analysis.groups import group_records
 from interrobot.analysis.own import card_experiment
@@ -116,3 +118,32 @@ def test_pa_equals_lpa_is_not_testable_when_lpa_chose_one_cluster():
         "not testable (LPA chose K = 1 in every run: it is PA there)"
     )
     assert _pa_lpa(group_records(_records(transfer_at=(4, 5), ks=(1, 3)))) == "reproduced"
+
+
+def test_scratch_claim_names_only_the_robots_and_stars_run():
+    """--quick runs the youbot only: "Both robots learn" was backed by one robot's numbers."""
+    claims = lambda recs: [  # noqa: E731
+        c["claim"] for c in judge_claims(group_records(recs), [EXPERIMENTS["E1"]])
+        if "from scratch" in c["claim"]
+    ]  # fmt: skip
+    both = _records(transfer_at=(4, 5))
+    assert claims(both) == ["Both robots learn each star from scratch (error falls over trials)"]
+    youbot = [r for r in both if r["spec"]["target"] == "youbot"]
+    assert claims(youbot) == ["The youbot learns each star from scratch (error falls over trials)"]
+    star1 = [r for r in youbot if r["spec"]["star"] == "1"]
+    exp = EXPERIMENTS["E1"]
+    one_star = dataclasses.replace(exp, stars=("1",))
+    (c,) = [c for c in judge_claims(group_records(star1), [one_star]) if "(error" in c["claim"]]
+    assert c["claim"] == "The youbot learns Star 1 from scratch (error falls over trials)"
+
+
+def test_poor_map_error_is_said_to_be_poor():
+    recs = _records(transfer_at=(4, 5))
+    for r in recs:
+        if r["spec"]["init"] == "transfer-pa":
+            r["map_heldout_nmse"] = 0.62 if r["spec"]["target"] == "youbot" else 0.12
+    _, detail = detail_table(group_records(recs), EXPERIMENTS["E1"])
+    rows = [_cells(x) for x in detail.splitlines() if "transfer-PA" in x]
+    assert {(c[0], c[8]) for c in rows} == {
+        ("youbot", "0.620 (poor: > 0.5)"), ("pincher", "0.120")
+    }  # fmt: skip

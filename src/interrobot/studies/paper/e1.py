@@ -43,7 +43,7 @@ def _transfer_inits(exp: Experiment) -> list[str]:
 
 
 def _scratch_learns(groups, exp):
-    ok, parts = True, []
+    ok, parts, robots, stars = True, [], [], set()
     for target in exp.targets():
         for star in exp.stars:
             g = find_group(groups, target, star, "scratch")
@@ -52,11 +52,18 @@ def _scratch_learns(groups, exp):
             e = g.errors[0]
             parts.append(f"{target} S{star}: {e[0] * 1e3:.1f} → {e[-1] * 1e3:.2f} mm")
             ok &= e[-1] < 0.5 * e[0]
+            robots += [target] if target not in robots else []
+            stars.add(star)
     if not parts:
         return []
+    # Claim only what the numbers cover: the robots and stars the grid ran (--quick: one robot).
+    who = {1: f"The {robots[0]} learns", 2: "Both robots learn"}.get(
+        len(robots), f"All {len(robots)} robots learn"
+    )
+    what = "each star" if len(stars) > 1 else f"Star {stars.pop()}"
     return [
         claim(
-            "Both robots learn each star from scratch (error falls over trials)",
+            f"{who} {what} from scratch (error falls over trials)",
             "errors decrease (Figs. 4-5)",
             "; ".join(parts),
             "reproduced" if ok else "not reproduced",
