@@ -179,11 +179,12 @@ class Store:
         in star coordinates, so two robots with the same seed babble corresponding lines: their
         samples with equal index are the correspondences (kinematic retargeting)."""
         path = self.babbling_path(robot, seed, planar)
-        if os.path.exists(path):
-            try:
-                return BabblingData.load(path, file_owner(path))
-            except CorruptFileError as exc:
-                self._corrupt(path, exc)
+        try:
+            return BabblingData.load(path, file_owner(path))
+        except FileNotFoundError:
+            pass  # not yet made, or set aside by another worker meanwhile: make it
+        except CorruptFileError as exc:
+            self._corrupt(path, exc)
         rng = np.random.default_rng([seed, 0xBABB1E])
         stars = [star_spec(robot, star_key(robot, s, planar)) for s in ("1", "2")]
         lines = babbling_lines(stars, rng, n_lines=BABBLE_LINES, planar=planar)

@@ -26,7 +26,7 @@ from interrobot.exceptions import (
 from interrobot.registry import Registry
 from interrobot.robots import get_spec
 from interrobot.robots.spec import RobotSpec
-from interrobot.storage import atomic_path
+from interrobot.storage import atomic_path, load_npz_checked
 from interrobot.trajectories import JointTrajectory, input_scales
 from interrobot.validation import validate_params
 
@@ -247,7 +247,8 @@ _ZIP_MAGIC = b"PK"
 def load_learner(path: str | os.PathLike, name: str) -> Any:
     """The learner :func:`save_learner` wrote to ``path`` for the registered learner (or
     variant) ``name``: its class's ``load`` (the file's own checks) for an archive of a learner
-    that can save, else the pickle.
+    that can save, else the pickle (an archive of a class the entry does not name: its arrays,
+    checksum verified).
 
     Raises:
         CorruptFileError: empty, truncated, or not a learner file (one line naming the file).
@@ -260,6 +261,8 @@ def load_learner(path: str | os.PathLike, name: str) -> Any:
     try:
         if head == _ZIP_MAGIC and Ability.SAVE in abilities_of_class(estimator):
             return estimator.load(path)
+        if head == _ZIP_MAGIC:  # saved by a class the entry does not name: check the archive
+            return load_npz_checked(path)
         with open(path, "rb") as f:
             return pickle.load(f)  # noqa: S301 - the store's own file, written by save_learner
     except FileNotFoundError:
