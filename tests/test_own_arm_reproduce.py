@@ -45,6 +45,7 @@ def test_reproduce_target_card_writes_the_report(cards, capsys, card, extra, d):
     report = (out / "report.md").read_text()
     assert "transfer-pa saves training time on the card's arm (source youbot)" in report
     assert "?." not in report  # "Paper: ...your own arm?." before
+    assert f"| {name} | scratch |" in report and str(cards) not in report.split("## Claims")[1]
     assert (out / f"OWN-{name}_star1_learning.png").stat().st_size > 0
     title = re.search(rf"^## OWN-{name}: youbot -> {name}: .*$", report, re.M).group(0)
     assert title.split("d = ")[1].startswith(str(d))

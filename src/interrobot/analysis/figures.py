@@ -16,7 +16,7 @@ from interrobot.analysis.groups import (
     scratch_group,
 )
 from interrobot.analysis.metrics import convergence_threshold
-from interrobot.analysis.tables import label, targets
+from interrobot.analysis.tables import label, robot_label, targets
 from interrobot.engine.inits import INITS, transferred_samples
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.engine.store import Store
@@ -71,7 +71,7 @@ def _learning_panel(ax, groups: Groups, experiment: Experiment, target: str, sta
     ax.set_yscale("log")
     ax.set_xlabel("trial")
     ax.set_ylabel("end-effector RMS error [mm]")
-    ax.set_title(f"transfer to {target}" + (" (2-D)" if experiment.planar else ""))
+    ax.set_title(f"transfer to {robot_label(target)}" + (" (2-D)" if experiment.planar else ""))
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
 

@@ -25,10 +25,18 @@ from interrobot.analysis.metrics import (
 )
 from interrobot.engine.inits import INITS
 from interrobot.engine.spec import BASELINE
+from interrobot.robots import get_spec
+from interrobot.robots.card import is_card
 
 
 def label(init: str) -> str:
     return INITS.get(init).label
+
+
+def robot_label(robot: str) -> str:
+    """A robot as the report's tables and figures name it: a card by its name, not its path
+    (the CSVs keep the path, as the run keys do)."""
+    return get_spec(robot).name if is_card(robot) else robot
 
 
 def targets(groups: Groups, experiment: Experiment) -> list[str]:
@@ -142,7 +150,7 @@ def _table_ii_line(row: dict, experiment: Experiment, times, sav, scratch_censor
     ptime = "–" if row["paper_time_s"] is None else f"{row['paper_time_s']}"
     psav = "–" if row["paper_saving_pct"] is None else f"{row['paper_saving_pct']} %"
     return (
-        f"| {row['target']} | {label(row['init'])} | {trials} | "
+        f"| {robot_label(row['target'])} | {label(row['init'])} | {trials} | "
         f"{time} | {s} | {ptr} | {ptime} | {psav} |"
     )
 
@@ -226,7 +234,7 @@ def _detail_row(groups: Groups, g: Group) -> tuple[dict, list[str]]:
         "lpa_n_clusters": ks or None,
     }
     cells = [
-        g.target,
+        robot_label(g.target),
         g.star,
         label(g.init) + (f" from {g.source}" if g.source else ""),
         fmt_pm(e[:, 0], n),
@@ -288,6 +296,8 @@ def sensitivity_table(
         src = f" from {g.source}" if g.source else ""
         plane = " (2-D)" if g.planar else ""
         md.append(
-            f"| {g.target}{plane} | {g.star} | {label(g.init)}{src} | " + " | ".join(cells) + " |"
+            f"| {robot_label(g.target)}{plane} | {g.star} | {label(g.init)}{src} | "
+            + " | ".join(cells)
+            + " |"
         )
     return rows, "\n".join(md)
