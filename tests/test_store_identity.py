@@ -151,9 +151,15 @@ def _as_older_version(root) -> int:
     return n
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_older_store_is_recomputed_with_one_warning(copy, clean, workers):
+@pytest.mark.parametrize(
+    ("workers", "records"), [(1, True), (2, True), (1, False)], ids=["1", "2", "1-no-records"]
+)
+def test_older_store_is_recomputed_with_one_warning(copy, clean, workers, records):
+    """Met first by the parent's check of the records, or (records gone) inside a task that
+    reads the older babbling: one line either way."""
     assert _as_older_version(copy.root) >= 10
+    if not records:
+        shutil.rmtree(os.path.join(copy.root, "runs"))
     texts = _rerun(copy, clean[1], workers=workers)
     assert texts == [OLDER_STORE.format(root=copy.root)]
     assert "written by an older interrobot" in texts[0]

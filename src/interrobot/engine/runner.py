@@ -65,6 +65,7 @@ def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> l
     import_plugins(plugins)
     kind, args = task
     ours = _grid_warnings()
+    shown = set(ISSUED_ONCE)
     with warnings.catch_warnings(record=True) as caught:
         for category in ours:
             warnings.simplefilter("always", category)
@@ -74,6 +75,8 @@ def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> l
                 store.babbling(*args)
             else:
                 run(store, args[0])
+    # Caught here, not shown: the parent's _WarnOnce shows them (also when it is this process).
+    ISSUED_ONCE.intersection_update(shown)
     found = []
     for w in caught:
         if issubclass(w.category, ours):
