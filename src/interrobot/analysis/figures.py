@@ -16,7 +16,7 @@ from interrobot.analysis.groups import (
     scratch_group,
 )
 from interrobot.analysis.metrics import convergence_threshold
-from interrobot.analysis.tables import label, targets
+from interrobot.analysis.tables import label, robot_label, targets
 from interrobot.engine.inits import INITS, transferred_samples
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.engine.store import Store
@@ -36,7 +36,9 @@ def learning_curve_figures(groups: Groups, experiment: Experiment, out: str) -> 
         fig, axes = plt.subplots(1, len(tgts), figsize=(6 * len(tgts), 4.2), squeeze=False)
         for ax, target in zip(axes[0], tgts, strict=True):
             _learning_panel(ax, groups, experiment, target, star)
-        fig.suptitle(f"{experiment.name}: Star {star} (mean and min-max over seeds)")
+        n = max((len(g.records) for g in groups.values() if g.target in tgts), default=0)
+        spread = "mean and min-max over seeds" if n > 1 else "one seed"
+        fig.suptitle(f"{experiment.name}: Star {star} ({spread})")
         path = os.path.join(out, f"{experiment.name}_star{star}_learning.png")
         save_figure(fig, path)
         paths.append(path)
@@ -69,7 +71,7 @@ def _learning_panel(ax, groups: Groups, experiment: Experiment, target: str, sta
     ax.set_yscale("log")
     ax.set_xlabel("trial")
     ax.set_ylabel("end-effector RMS error [mm]")
-    ax.set_title(f"transfer to {target}" + (" (2-D)" if experiment.planar else ""))
+    ax.set_title(f"transfer to {robot_label(target)}" + (" (2-D)" if experiment.planar else ""))
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
 

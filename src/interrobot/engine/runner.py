@@ -40,7 +40,7 @@ from interrobot.engine.interrupts import (
 )
 from interrobot.engine.runs import run
 from interrobot.engine.spec import BASELINE, RunSpec
-from interrobot.engine.store import CorruptStoreWarning, Store
+from interrobot.engine.store import ISSUED_ONCE, CorruptStoreWarning, Store, older_store_once
 from interrobot.exceptions import HealthWarning, InterrobotError, VelocityLimitWarning
 from interrobot.registry import import_plugins, plugin_modules
 from interrobot.robots import get_spec
@@ -69,6 +69,7 @@ def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> l
     import_plugins(plugins)
     kind, args = task
     ours = _grid_warnings()
+    shown = set(ISSUED_ONCE)
     with warnings.catch_warnings(record=True) as caught:
         for category in ours:
             warnings.simplefilter("always", category)
@@ -78,6 +79,8 @@ def _execute(root: str, task: Task, cards: tuple = (), plugins: tuple = ()) -> l
                 store.babbling(*args)
             else:
                 run(store, args[0])
+    # Caught here, not shown: the parent's _WarnOnce shows them (also when it is this process).
+    ISSUED_ONCE.intersection_update(shown)
     found = []
     for w in caught:
         if issubclass(w.category, ours):
@@ -96,9 +99,11 @@ class _WarnOnce:
 
     def __call__(self, found) -> None:
         for category, message, filename, lineno in found or ():
-            if (category, message) not in self.seen:
-                self.seen.add((category, message))
-                warnings.warn_explicit(message, category, filename, lineno)
+            if (category, message) in self.seen or message in ISSUED_ONCE:
+                continue
+            self.seen.add((category, message))
+            older_store_once(message)  # an older store's warning: once in this process too
+            warnings.warn_explicit(message, category, filename, lineno)
 
 
 def stages(specs: Iterable[RunSpec]) -> tuple[list[Task], list[Task]]:

@@ -5,7 +5,6 @@ record last (its presence in the :class:`~interrobot.engine.store.Store` means "
 
 from __future__ import annotations
 
-import os
 import time
 import warnings
 from collections.abc import Sequence
@@ -36,10 +35,11 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         spec: The run.
         progress: Called as ``progress(trial, metrics)`` after each trial.
         learner_path: Also save the trained learner there (its own format, else a pickle),
-            before the record; a finished run is redone if that file is missing. ``learn`` and
-            ``transfer`` pass ``store.learner_path(spec)``, so the file belongs to the run.
+            before the record; a finished run is redone if that file is missing or does not
+            load back (``Store.has_learner``). ``learn`` and ``transfer`` pass
+            ``store.learner_path(spec)``, so the file belongs to the run.
     """
-    if store.has(spec) and (learner_path is None or os.path.exists(learner_path)):
+    if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
         return store.load(spec)
     entry = INITS.get(spec.init)
     robot = load_robot(spec.target)
@@ -71,8 +71,7 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
     record["health"] = assess(robot, traj, learner, result, spec.key, prepared.stats)
     for message in record["health"]["warnings"]:
         warnings.warn(HealthWarning(message), stacklevel=2)
-    result.first_log.save(store.first_log_path(spec))
-    result.last_log.save(store.last_log_path(spec))
+    store.save_logs(spec, result.first_log, result.last_log)
     if spec.init == BASELINE:
         store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:

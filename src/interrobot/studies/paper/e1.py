@@ -43,7 +43,7 @@ def _transfer_inits(exp: Experiment) -> list[str]:
 
 
 def _scratch_learns(groups, exp):
-    ok, parts = True, []
+    ok, parts, robots, stars = True, [], [], set()
     for target in exp.targets():
         for star in exp.stars:
             g = find_group(groups, target, star, "scratch")
@@ -52,11 +52,18 @@ def _scratch_learns(groups, exp):
             e = g.errors[0]
             parts.append(f"{target} S{star}: {e[0] * 1e3:.1f} → {e[-1] * 1e3:.2f} mm")
             ok &= e[-1] < 0.5 * e[0]
+            robots += [target] if target not in robots else []
+            stars.add(star)
     if not parts:
         return []
+    # Claim only what the numbers cover: the robots and stars the grid ran (--quick: one robot).
+    who = {1: f"The {robots[0]} learns", 2: "Both robots learn"}.get(
+        len(robots), f"All {len(robots)} robots learn"
+    )
+    what = "each star" if len(stars) > 1 else f"Star {stars.pop()}"
     return [
         claim(
-            "Both robots learn each star from scratch (error falls over trials)",
+            f"{who} {what} from scratch (error falls over trials)",
             "errors decrease (Figs. 4-5)",
             "; ".join(parts),
             "reproduced" if ok else "not reproduced",
@@ -144,13 +151,17 @@ def _linear_suffices(groups, exp):
         return []
     diff = float(np.mean(pa) - np.mean(lpa))
     ks = record_values(groups, local, "lpa_n_clusters")
+    if ks == [1]:  # LPA with one cluster is PA: the runs compare PA with itself
+        verdict = "not testable (LPA chose K = 1 in every run: it is PA there)"
+    else:
+        verdict = "reproduced" if abs(diff) <= 2 else "not reproduced"
     return [
         claim(
             "Linear maps suffice: PA and LPA transfer about equally well",
             "PA ≈ LPA (PA slightly better early in Star 1)",
             f"mean trials PA {np.mean(pa):.1f}, LPA {np.mean(lpa):.1f}; LPA's validated "
             f"numbers of clusters: {', '.join(map(str, ks))}",
-            "reproduced" if abs(diff) <= 2 else "not reproduced",
+            verdict,
         )
     ]
 
