@@ -465,6 +465,7 @@ def test_video_write_failure_is_one_line(arm_logs, tmp_path, monkeypatch, capsys
     _refused(argv, _ours(f"v.mp4: {why}"), capsys, tmp_path)
 
 
+@NO_E2
 def test_store_whose_runs_is_a_file_fails_before_the_work(tmp_path, capsys, monkeypatch, no_work):
     monkeypatch.chdir(tmp_path)
     os.makedirs("out/store")

@@ -14,8 +14,11 @@ import shutil
 import numpy as np
 import pytest
 
-from interrobot.analysis.experiment import experiment_names, get_experiments
+from interrobot.analysis.experiment import EXPERIMENTS, experiment_names, get_experiments
 from interrobot.cli import main
+
+#: Cases that name the paper's experiments (the paper study).
+NEEDS_PAPER = pytest.mark.skipif("E1" not in EXPERIMENTS, reason="the paper study is not installed")
 
 ROOT = "/proc/sys"  # a folder nobody may create in, root included (Linux)
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
@@ -196,10 +199,12 @@ NUMBERS = [
      "workers must be in [1, 256], got 0")),
     (["reproduce", "--workers", "-5"], _usage("reproduce", "argument --workers: the number of "
      "workers must be in [1, 256], got -5")),
-    (["reproduce", "--quick", "E2"], _ours(f"--quick: E2 has no quick variant (experiments with "
-     f"one: {QUICK}); drop --quick or name only those")),
-    (["reproduce", "--quick", "E1", "E3"], _ours(f"--quick: E3 has no quick variant (experiments "
-     f"with one: {QUICK}); drop --quick or name only those")),
+    pytest.param(["reproduce", "--quick", "E2"], _ours(f"--quick: E2 has no quick variant "
+                 f"(experiments with one: {QUICK}); drop --quick or name only those"),
+                 marks=NEEDS_PAPER),
+    pytest.param(["reproduce", "--quick", "E1", "E3"], _ours(f"--quick: E3 has no quick variant "
+                 f"(experiments with one: {QUICK}); drop --quick or name only those"),
+                 marks=NEEDS_PAPER),
     (["learn", "planar2", "--trials", "3"], _usage("learn", "argument --trials: the number of "
      "trials must be in [5, 10000], got 3")),
     (["learn", "planar2", "--trials", "99999999999999999999"], _usage("learn", "argument "
@@ -244,12 +249,17 @@ DEBRIS = [
      "experiments/--quick")),
 ]
 
-ROWS = [
-    *(pytest.param(a, m, id=f"5-dask-{i}") for i, (a, m) in enumerate(DASK)),
-    *(pytest.param(a, m, id=f"7-files-{i}") for i, (a, m) in enumerate(FILES)),
-    *(pytest.param(a, m, id=f"8-numbers-{i}") for i, (a, m) in enumerate(NUMBERS)),
-    *(pytest.param(a, m, id=f"12-debris-{i}") for i, (a, m) in enumerate(DEBRIS)),
-]
+def _rows(cases, tag: str) -> list:
+    """Each case as a pytest.param named TAG-i (a case given as a pytest.param keeps its marks)."""
+    out = []
+    for i, case in enumerate(cases):
+        values, marks = (case.values, case.marks) if hasattr(case, "marks") else (case, ())
+        out.append(pytest.param(*values, marks=marks, id=f"{tag}-{i}"))
+    return out
+
+
+ROWS = [*_rows(DASK, "5-dask"), *_rows(FILES, "7-files"), *_rows(NUMBERS, "8-numbers"),
+        *_rows(DEBRIS, "12-debris")]  # fmt: skip
 
 
 @pytest.mark.parametrize(("argv", "message"), ROWS)
@@ -313,6 +323,7 @@ def test_os_error_after_the_checks_is_one_line(hostile_dir, capsys, monkeypatch)
     assert err.strip() == _ours("o/trial.npz: No space left on device")
 
 
+@NEEDS_PAPER
 def test_seeds_range_and_list_are_exactly_those(tmp_path, capsys, monkeypatch):
     """``--seeds 5-6`` / ``3,7`` run exactly those seeds (the grid is built, the runs are not:
     run_grid and write_report are replaced, the seeds they get are checked)."""
