@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 
 def save_figure(fig, path: str | os.PathLike) -> None:
@@ -81,6 +82,7 @@ def plot_learning_curves(
     if threshold is not None:
         ax.axhline(threshold * 1e3, color="k", ls=":", lw=1, label="convergence threshold")
     ax.set_yscale("log")
+    plain_log_ticks(ax.yaxis)
     ax.set_xlabel("trial")
     ax.set_ylabel("end-effector RMS error [mm]")
     ax.grid(alpha=0.3, which="both")
@@ -88,6 +90,25 @@ def plot_learning_curves(
     if title:
         ax.set_title(title)
     save_figure(fig, path)
+
+
+#: Line styles and markers cycled with the colours, so curves that coincide stay visible.
+LINE_STYLES = ("-", "--", "-.", (0, (1, 1)))
+MARKERS = ("o", "s", "^", "D", "v", "x")
+
+
+def plain_log_ticks(axis) -> None:
+    """Tick labels of a log axis as plain numbers (20, 0.5), not 2×10¹; of the minor ticks only
+    2 and 5 × a power of ten are labelled."""
+
+    def minor(v: float, _pos) -> str:
+        if v <= 0:
+            return ""
+        mantissa = round(v / 10 ** np.floor(np.log10(v)), 6)
+        return f"{v:g}" if mantissa in (2.0, 5.0) else ""
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    axis.set_minor_formatter(FuncFormatter(minor))
 
 
 def plot_first_trials(logs: dict, path: str | os.PathLike, title: str = "") -> None:
@@ -102,7 +123,8 @@ def plot_first_trials(logs: dict, path: str | os.PathLike, title: str = "") -> N
         ax.plot(u * 1e3, v * 1e3, "C3", lw=1.0, label="actual")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(label)
-        ax.set_xlabel("[mm]")
+        ax.set_xlabel("in-plane axis 1 [mm]")
+        ax.set_ylabel("in-plane axis 2 [mm]")
     axes[0][0].legend(loc="best", fontsize=8)
     if title:
         fig.suptitle(title)

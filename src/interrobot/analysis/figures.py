@@ -20,7 +20,14 @@ from interrobot.analysis.tables import label, robot_label, targets
 from interrobot.engine.inits import INITS, transferred_samples
 from interrobot.engine.spec import BASELINE, RunSpec
 from interrobot.engine.store import Store
-from interrobot.plotting import plot_first_trials, plot_transferred_joints, save_figure
+from interrobot.plotting import (
+    LINE_STYLES,
+    MARKERS,
+    plain_log_ticks,
+    plot_first_trials,
+    plot_transferred_joints,
+    save_figure,
+)
 from interrobot.render import render_first_trials
 from interrobot.robots import load_robot
 
@@ -28,7 +35,6 @@ from interrobot.robots import load_robot
 def learning_curve_figures(groups: Groups, experiment: Experiment, out: str) -> list[str]:
     """One figure per star: a panel per target, a curve per initialisation (mean, min-max)."""
     import matplotlib.pyplot as plt  # pyplot picks a backend: loaded when a figure is drawn
-
 
     paths = []
     tgts = targets(groups, experiment)
@@ -64,16 +70,22 @@ def _learning_panel(ax, groups: Groups, experiment: Experiment, target: str, sta
         if g.source:
             sweep = len(experiment.latent_dims) > 1
             name += f" from {g.source}" + (f" (d={g.latent_dim})" if sweep else "")
-        ax.plot(trials, e.mean(axis=0), color=f"C{i}", lw=1.6, label=name)
+        # Line style and markers differ too: curves that coincide (PA and LPA with one
+        # cluster) stay visible.
+        ax.plot(trials, e.mean(axis=0), color=f"C{i}", lw=1.6, label=name,
+                ls=LINE_STYLES[i % len(LINE_STYLES)], marker=MARKERS[i % len(MARKERS)],
+                markevery=(i % 3, 3), ms=4)  # fmt: skip
         if e.shape[0] > 1:
             ax.fill_between(trials, e.min(axis=0), e.max(axis=0), color=f"C{i}", alpha=0.18)
     ax.axhline(theta * 1e3, color="k", ls=":", lw=1, label="threshold θ")
     ax.set_yscale("log")
+    plain_log_ticks(ax.yaxis)
     ax.set_xlabel("trial")
     ax.set_ylabel("end-effector RMS error [mm]")
     ax.set_title(f"transfer to {robot_label(target)}" + (" (2-D)" if experiment.planar else ""))
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.18), ncol=2,
+              frameon=False)  # below the axes: never over the curves  # fmt: skip
 
 
 def latent_sweep_rows(groups: Groups, experiment: Experiment) -> list[dict]:
@@ -126,6 +138,8 @@ def latent_sweep_figure(groups: Groups, experiment: Experiment, rows: list[dict]
         ax.set_xlabel("latent dimension d")
         ax.set_ylabel(ylabel)
         ax.set_yscale(scale)
+        if scale == "log":
+            plain_log_ticks(ax.yaxis)
         ax.legend()
     fig.suptitle(f"{experiment.name}: {source} → {target}, Star {star}")
     path = os.path.join(out, f"{experiment.name}_latent_dim.png")
@@ -142,8 +156,9 @@ def first_trial_figures(
 
     source = next(s for s, t in experiment.pairs if t == target)
     d = experiment.latent_dims[0]
-    inits = [i for i in experiment.inits if i != BASELINE]
-    logs, specs = _first_trial_logs(store, groups, experiment, target, star, inits)
+    # Every initialisation, scratch too, as the video has it.
+    logs, specs = _first_trial_logs(store, groups, experiment, target, star,
+                                    list(experiment.inits))  # fmt: skip
     paths = []
     if logs:
         path = os.path.join(out, "E4_first_trial_paths.png")

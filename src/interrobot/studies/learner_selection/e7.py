@@ -36,7 +36,7 @@ from interrobot.analysis.tables import cell
 from interrobot.engine.inits import INITS
 from interrobot.engine.spec import PAPER_LEARNER
 from interrobot.learners import LEARNERS
-from interrobot.plotting import save_figure
+from interrobot.plotting import plain_log_ticks, save_figure
 from interrobot.storage import write_csv
 from interrobot.studies.transfer_methods.e6 import CHOSEN as TRANSFER_CHOSEN
 
@@ -169,6 +169,7 @@ def learning_figure(groups, exp: Experiment, out: str) -> str | None:
                                   lw=1.5)  # fmt: skip
                 legend.setdefault(label, line)
         ax.set_yscale("log")
+        plain_log_ticks(ax.yaxis)
         ax.set_xlabel("trial")
         ax.set_ylabel("end-effector RMS error [mm]")
         ax.set_title(f"{target}, Star {star}")
