@@ -137,3 +137,34 @@ def test_kernel_warm_up_notice_needs_a_compile(capsys, monkeypatch):
     monkeypatch.setattr(_common, "COMPILE_NOTICE_AFTER", 600.0)  # a quick compile: quiet
     _common.warm_up_learners(["lwpr"])
     assert capsys.readouterr().err == ""
+
+
+def test_transfer_shows_the_source_runs_it_computes_first(tmp_path, monkeypatch):
+    """``transfer``'s bar sat at 0 while the source's scratch run was computed: the source run
+    now has a bar of its own, before the target's (and none when it is in the store)."""
+    from interrobot.commands import _common
+    from interrobot.engine.spec import RunSpec
+    from interrobot.engine.store import Store
+
+    bars, done = [], set()
+
+    class Bar:
+        def close(self):
+            pass
+
+    def progress_bar(n, desc):
+        bars.append(desc)
+        return None, Bar()
+
+    monkeypatch.setattr(_common, "progress_bar", progress_bar)
+    monkeypatch.setattr(_common, "warm_up_learners", lambda names: None)
+    monkeypatch.setattr(_common, "run", lambda store, spec, **kw: done.add(spec.key) or {})
+    monkeypatch.setattr(Store, "has", lambda self, spec: spec.key in done)
+    spec = RunSpec(init="transfer-pa", target="planar2", star="1", source="youbot", latent_dim=5,
+                   n_trials=5, n_source_trials=5, planar=True)  # fmt: skip
+    _common.run_with_bar(Store(tmp_path), spec, "planar2 from youbot")
+    assert bars == ["youbot (source), scratch", "planar2 from youbot"]
+    bars.clear()
+    done.discard(spec.key)
+    _common.run_with_bar(Store(tmp_path), spec, "again")
+    assert bars == ["again"]  # the source run is in the store: no bar for it

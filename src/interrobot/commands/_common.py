@@ -17,6 +17,7 @@ from tqdm import tqdm
 
 from interrobot.analysis.metrics import LAST_TRIALS
 from interrobot.analysis.run_summary import describe, render_run_video, write_run_outputs
+from interrobot.analysis.tables import robot_label
 
 # -- argument types (interrobot.arguments: the studies' commands use them too) -------------------
 # Re-exported: every command reads them from here.
@@ -33,7 +34,7 @@ from interrobot.arguments import (  # noqa: E402, F401
     workers_type,
 )
 from interrobot.engine.interrupts import parse_dask_address
-from interrobot.engine.runs import compile_learner_kernels, run
+from interrobot.engine.runs import compile_learner_kernels, prerequisite_runs, run
 from interrobot.engine.spec import BASELINE, PAPER_LEARNER
 from interrobot.engine.store import Store
 from interrobot.exceptions import HealthWarning, InvalidParameterError
@@ -278,13 +279,14 @@ def warm_up_learners(names) -> None:
 
 
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
-    """A run (or its stored record) with a progress bar over its trials."""
-
+    """A run (or its stored record) with a progress bar over its trials; the runs it needs
+    first (a source's scratch run) get bars of their own, named after their robot."""
     if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
         return store.load(spec)
-
-
     warm_up_learners([spec.learner])
+    for first in prerequisite_runs(spec):
+        if not store.has(first):
+            run_with_bar(store, first, f"{robot_label(first.target)} (source), scratch")
     update, bar = progress_bar(spec.n_trials, desc)
     try:
         with warnings.catch_warnings():

@@ -24,7 +24,14 @@ from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
 from interrobot.storage import write_record
 
-__all__ = ["compile_learner_kernels", "run"]
+__all__ = ["compile_learner_kernels", "prerequisite_runs", "run"]
+
+
+def prerequisite_runs(spec: RunSpec) -> list[RunSpec]:
+    """The runs ``spec`` needs finished first: the sources' scratch runs a transfer maps."""
+    if SOURCE_SCRATCH not in INITS.get(spec.init).needs:
+        return []
+    return [source_scratch_of(spec, source) for source in sources_of(spec)]
 
 
 def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = None) -> dict:
@@ -46,9 +53,8 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
     traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
     configured = make_learner(spec.target, traj, spec.learner)
     entry.check_learner(spec.init, configured)  # before any of the work
-    if SOURCE_SCRATCH in entry.needs:  # the experience it maps comes first
-        for source in sources_of(spec):
-            run(store, source_scratch_of(spec, source))
+    for first in prerequisite_runs(spec):  # the experience it maps comes first
+        run(store, first)
     start = time.perf_counter()
     prepared = entry.prepare(store, spec, configured)
     init_time = time.perf_counter() - start
