@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from interrobot.analysis.experiment import EXPERIMENTS
+from interrobot.cli import main
 from interrobot.engine import runner
 from interrobot.engine.inits import INITS
 from interrobot.engine.runner import run_grid
@@ -502,3 +503,17 @@ def test_corrupt_store_warning_is_one_line_without_source(tmp_path):
         f"CorruptStoreWarning: {cached}: not a readable .npz archive (BadZipFile: File is not a "
         "zip file); recomputing it\n"
     )
+
+
+@pytest.mark.parametrize("omega", ["0.5", "1e-300", "inf", "nan", "-3", "1e9"])
+def test_setup_refuses_an_absurd_omega_before_writing_a_card(omega, tmp_path, capsys):
+    """``--omega 0.5`` wrote a card that could not track, 1e-300 one with P = 0, inf was taken."""
+    card = tmp_path / "arm.toml"
+    with pytest.raises(SystemExit) as exc:
+        main(["setup", os.path.join(ASSETS, "arm6.xml"), "--ee-site", "tool", "--omega", omega,
+              "--out", str(card)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == (f"interrobot setup: error: argument --omega: the closed-loop natural frequency "
+                   f"[rad/s] must be in [1, 500], got {omega}")  # fmt: skip
+    assert not card.exists()

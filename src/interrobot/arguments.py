@@ -22,6 +22,24 @@ def _whole(text: str, what: str) -> int:
     return int(text)
 
 
+def float_in(lo: float, hi: float, what: str = "the value") -> Callable[[str], float]:
+    """An argparse ``type=`` for a finite number in ``[lo, hi]``; the error names the value and
+    the range (inf, nan and 1e-300 are refused like any number outside it)."""
+
+    def parse(text: str) -> float:
+        shown = text.strip()
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be a number, got {shown!r}") from None
+        if not lo <= v <= hi:  # False for nan too
+            raise argparse.ArgumentTypeError(f"{what} must be in [{lo:g}, {hi:g}], got {shown}")
+        return v
+
+    parse.__name__ = what
+    return parse
+
+
 def int_in(lo: int, hi: int | None, what: str = "the value") -> Callable[[str], int]:
     """An argparse ``type=`` for a whole number in ``[lo, hi]`` (``hi`` None: no upper bound
     but ``10**30``); the error names the value and the range."""

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from interrobot import health
+from interrobot.arguments import float_in
 from interrobot.commands._common import prepare_out_file
 from interrobot.exceptions import (
     InterrobotError,
@@ -92,9 +93,10 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--omega",
-        type=float,
+        type=float_in(1.0, 500.0, "the closed-loop natural frequency [rad/s]"),
         default=None,
-        help="closed-loop natural frequency of every joint [rad/s] (default 25)",
+        help="closed-loop natural frequency of every joint, 1-500 rad/s (default 25; the "
+        "paper's gains give 14-74 on its arms)",
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing card")
     p.set_defaults(func=run)
