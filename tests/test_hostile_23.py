@@ -517,3 +517,22 @@ def test_setup_refuses_an_absurd_omega_before_writing_a_card(omega, tmp_path, ca
     assert err == (f"interrobot setup: error: argument --omega: the closed-loop natural frequency "
                    f"[rad/s] must be in [1, 500], got {omega}")  # fmt: skip
     assert not card.exists()
+
+
+def test_a_home_keyframe_outside_the_joint_range_is_refused():
+    """It was kept (IK clipped it, the stars were mirrored); now one line naming the joint."""
+    import mujoco
+
+    from interrobot.exceptions import InvalidModelError
+    from interrobot.robots.robot import Robot
+
+    from .conftest import PID, TWO_LINK_XML
+
+    xml = TWO_LINK_XML.replace("</mujoco>", '<keyframe><key name="home" qpos="0.5 3.0"/>'
+                               "</keyframe></mujoco>")  # fmt: skip
+    with pytest.raises(InvalidModelError, match=r"the MJCF's 'home' keyframe puts joint 'j2' at 3 "
+                       r"rad, outside its range \[-2.6, 2.6\]"):  # fmt: skip
+        Robot(mujoco.MjModel.from_xml_string(xml), ee_site="ee", pid=PID, name="two_link")
+    inside = xml.replace('qpos="0.5 3.0"', 'qpos="0.5 2.0"')
+    robot = Robot(mujoco.MjModel.from_xml_string(inside), ee_site="ee", pid=PID, name="two_link")
+    assert robot.home.tolist() == [0.5, 2.0]

@@ -364,16 +364,27 @@ class Robot:
         return limits.copy()
 
     def _resolve_home(self, home) -> np.ndarray:
+        what = "home"
         if home is None:
             # The MJCF's keyframe is the one source of a model's home (as in Menagerie).
             key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
-            if key >= 0:
-                return self.model.key_qpos[key].copy()
-            return 0.5 * (self.q_lower + self.q_upper)
+            if key < 0:
+                return 0.5 * (self.q_lower + self.q_upper)
+            home, what = self.model.key_qpos[key].copy(), "the MJCF's 'home' keyframe"
         home = np.asarray(home, dtype=float)
         if home.shape != (self.n_dof,):
             raise InvalidParameterError(
                 f"home must have shape ({self.n_dof},) for {self.name!r}, got {home.shape}"
+            )
+        # A home outside the ranges would be clipped by IK and mirror the stars (issue 23).
+        slack = 1e-9 * np.maximum(1.0, self.q_upper - self.q_lower)
+        out = np.flatnonzero((home < self.q_lower - slack) | (home > self.q_upper + slack))
+        if out.size:
+            j = int(out[0])
+            raise InvalidModelError(
+                f"{self.name!r}: {what} puts joint {self.joint_names[j]!r} at {home[j]:.4g} rad, "
+                f"outside its range [{self.q_lower[j]:.4g}, {self.q_upper[j]:.4g}]: fix the "
+                "keyframe, or give home (a card's home = [...])"
             )
         return home.copy()
 
