@@ -192,9 +192,37 @@ def test_broken_stored_learner_is_recomputed_not_copied(tmp_path, cut):
         warned = [str(w.message) for w in caught if issubclass(w.category, CorruptStoreWarning)]
         assert all("\n" not in w for w in warned), warned
         if rerun == 0:  # reported once, in one line naming the file; then recomputed
-            assert len(warned) == 1 and f"{kept}: not a readable lwpr learner file" in warned[0]
+            # The record names its learner file's SHA-256: the broken bytes differ from it.
+            assert len(warned) == 1 and f"{kept}: not the learner of run" in warned[0]
             assert (tmp_path / "L" / "learners" / (kept.name + ".corrupt")).exists()
         else:
             assert warned == []
         assert kept.read_bytes() == good == (out / "learner.npz").read_bytes()
         LWPR.load(out / "learner.npz")
+
+
+def test_a_learner_file_of_another_run_is_not_taken(tmp_path):
+    """Two runs' stored learners swapped (same class, same shapes: each loads): the record names
+    its learner file's SHA-256, so each rerun recomputes its own instead of copying the other's."""
+    from interrobot.cli import main
+
+    outs, argvs = {}, {}
+    for star in ("1", "2"):
+        out = tmp_path / f"S{star}"
+        argvs[star] = ["learn", "arm3", "--star", star, "--trials", "5", "--out", str(tmp_path),
+                       "--cache", str(tmp_path / "store")]  # fmt: skip
+        argvs[star][-3] = str(out)
+        assert main(argvs[star]) == 0
+        outs[star] = (out / "learner.npz").read_bytes()
+    kept = sorted((tmp_path / "store" / "learners").iterdir())
+    assert len(kept) == 2
+    a, b = (p.read_bytes() for p in kept)
+    kept[0].write_bytes(b)
+    kept[1].write_bytes(a)
+    for star in ("1", "2"):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert main(argvs[star]) == 0
+        warned = [str(w.message) for w in caught if issubclass(w.category, CorruptStoreWarning)]
+        assert len(warned) == 1 and "not the learner of run" in warned[0], warned
+        assert (tmp_path / f"S{star}" / "learner.npz").read_bytes() == outs[star]

@@ -22,7 +22,7 @@ from interrobot.learners.base import n_receptive_fields
 from interrobot.learning import LearnerFeedForward, LearningResult, learn_online
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
-from interrobot.storage import write_record
+from interrobot.storage import file_sha256, write_record
 
 __all__ = ["compile_learner_kernels", "prerequisite_runs", "run"]
 
@@ -82,6 +82,8 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         store.save_experience(spec, result.experience_X, result.experience_y)
     if learner_path is not None:
         save_learner(learner, learner_path)
+        # The record (checksummed, naming its key) names the learner file it belongs to.
+        record["learner_file_sha256"] = file_sha256(learner_path)
     write_record(store.result_path(spec), record)  # last: its presence means "finished"
     return record
 

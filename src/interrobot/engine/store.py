@@ -33,6 +33,7 @@ from interrobot.storage import (
     RECORD_CHECKSUM,
     RECORD_OWNER,
     check_owner,
+    file_sha256,
     json_text,
     load_npz_checked,
     read_record,
@@ -245,8 +246,17 @@ class Store:
 
     def has_learner(self, spec: RunSpec, path: str) -> bool:
         """Whether the trained learner of ``spec`` at ``path`` (``learner_path``) is there and
-        loads back; a file that does not is reported once and set aside (the run is redone)."""
+        loads back, and is the file the run's record names (its SHA-256: a learner file of
+        another run, swapped in, is not taken); one that is not is reported once and set aside
+        (the run is redone)."""
+        rec = self.record(spec)
+        expected = rec.get("learner_file_sha256") if rec is not None else None
         try:
+            if expected is not None and file_sha256(path) != expected:
+                raise CorruptFileError(
+                    f"{path}: not the learner of run {spec.key!r} (its SHA-256 differs from the "
+                    "one the run's record names)"
+                )
             load_learner(path, spec.learner)
         except FileNotFoundError:
             return False
