@@ -281,8 +281,9 @@ def warm_up_learners(names) -> None:
 def run_with_bar(store, spec, desc: str, learner_path: str | None = None) -> dict:
     """A run (or its stored record) with a progress bar over its trials; the runs it needs
     first (a source's scratch run) get bars of their own, named after their robot."""
-    if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
-        return store.load(spec)
+    finished = store.finished(spec, learner_path)
+    if finished is not None:
+        return finished
     warm_up_learners([spec.learner])
     for first in prerequisite_runs(spec):
         if not store.has(first):

@@ -43,11 +43,12 @@ def run(store: Store, spec: RunSpec, progress=None, learner_path: str | None = N
         progress: Called as ``progress(trial, metrics)`` after each trial.
         learner_path: Also save the trained learner there (its own format, else a pickle),
             before the record; a finished run is redone if that file is missing or does not
-            load back (``Store.has_learner``). ``learn`` and ``transfer`` pass
+            load back (``Store.finished``). ``learn`` and ``transfer`` pass
             ``store.learner_path(spec)``, so the file belongs to the run.
     """
-    if store.has(spec) and (learner_path is None or store.has_learner(spec, learner_path)):
-        return store.load(spec)
+    finished = store.finished(spec, learner_path)
+    if finished is not None:
+        return finished
     entry = INITS.get(spec.init)
     robot = load_robot(spec.target)
     traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))

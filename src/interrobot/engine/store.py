@@ -244,13 +244,21 @@ class Store:
         ext = os.path.splitext(LEARNERS.get(spec.learner).file_name)[1]
         return self.path("learners", spec.key + ext)
 
-    def has_learner(self, spec: RunSpec, path: str) -> bool:
+    def finished(self, spec: RunSpec, learner_path: str | None = None) -> dict | None:
+        """The verified record of a finished run, or None; with ``learner_path``, None too
+        unless its trained learner there is intact (:meth:`_learner_ok`). The record is read
+        and verified once."""
+        rec = self.record(spec)
+        if rec is None or learner_path is None:
+            return rec
+        return rec if self._learner_ok(spec, learner_path, rec) else None
+
+    def _learner_ok(self, spec: RunSpec, path: str, rec: dict) -> bool:
         """Whether the trained learner of ``spec`` at ``path`` (``learner_path``) is there and
         loads back, and is the file the run's record names (its SHA-256: a learner file of
         another run, swapped in, is not taken); one that is not is reported once and set aside
         (the run is redone)."""
-        rec = self.record(spec)
-        expected = rec.get("learner_file_sha256") if rec is not None else None
+        expected = rec.get("learner_file_sha256")
         try:
             if expected is not None and file_sha256(path) != expected:
                 raise CorruptFileError(
