@@ -154,6 +154,31 @@ class SemiParametric(RegressorMixin, BaseEstimator):
         self.n_samples_seen_ += len(X)
         return self
 
+    def learn_residual_prior(self, X: Any, y: Any, strength: float = 1.0) -> SemiParametric:
+        """Pre-train the residual learner alone on a batch: its residuals from the rigid-body
+        model as it is, which they do not move (another arm's samples must not identify this
+        arm's parameters). With ``strength`` < 1 the residual learner's statistics are then
+        discounted by it, so the batch counts as that fraction of as many own samples."""
+        self._ready()
+        X = np.asarray(X, dtype=float)
+        Y = np.asarray(y, dtype=float)
+        if X.ndim != 2 or len(X) == 0 or len(X) != len(Y):
+            raise InvalidInputError(
+                f"a residual prior needs paired non-empty rows, got X {X.shape} and y {Y.shape}"
+            )
+        if not (np.isfinite(strength) and 0.0 < strength <= 1.0):
+            raise InvalidInputError(f"strength must be in (0, 1], got {strength!r}")
+        if strength != 1.0 and not hasattr(self.residual_, "discount"):
+            raise InvalidInputError(
+                f"strength {strength} needs a residual learner that can discount its data; "
+                f"{type(self.residual_).__name__} cannot"
+            )
+        self.residual_.partial_fit(X, Y.reshape(len(X), -1) - self.rbd_.predict(X))
+        if strength != 1.0:
+            self.residual_.discount(float(strength))
+        self.n_samples_seen_ += len(X)
+        return self
+
     def _residual_of(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         y = np.asarray(y, dtype=float)
         if self.update_rbd:

@@ -103,8 +103,9 @@ def summary(groups, exp: Experiment, target: str, init: str) -> dict | None:
     }
 
 
-#: The initialisations every E6 experiment may hold beside its candidates.
-BASELINES = ("scratch", "random", "transfer-pa")
+#: The initialisations every E6 experiment may hold beside its candidates (the physics prior
+#: without transfer, round 5's reference, is one: it carries nothing from another robot).
+BASELINES = ("scratch", "random", "transfer-pa", "rbd-prior")
 
 
 def candidates(groups, exp: Experiment, measure=summary) -> dict[str, list[dict]]:

@@ -21,12 +21,15 @@ from interrobot.engine.inits import (
     mapped_experience,
     source_scratch_of,
     transfer_prepare,
+    transferred_samples,
 )
 from interrobot.engine.runs import run
 from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import make_learner
+from interrobot.learners.lwpr import LWPR
+from interrobot.learners.semiparametric import SemiParametric
 from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learning import pretrain
 from interrobot.robots import load_robot
@@ -230,6 +233,56 @@ for _name, _prepare, _needs, _settings, _label, _description in (
     INITS.add(_name, Initialisation(_prepare, _label, needs_source=True, needs=_needs,
                                     description=_description, transfer=_settings))  # fmt: skip
 del _name, _prepare, _needs, _settings, _label, _description
+
+
+# ------------------------------------------------- round 5: into the physics prior (issue 26, 4)
+def physics_learner(spec: RunSpec, learner) -> SemiParametric:
+    """The target's semi-parametric learner around the run's LWPR: the card's rigid-body model
+    (identified online, as ``rbd-lwpr``) as the mean, an LWPR with the run's learner's settings
+    on its residual."""
+    if not isinstance(learner, LWPR):
+        raise InvalidParameterError(
+            f"initialisation {spec.init!r} puts the run's LWPR on a rigid-body model's residual; "
+            f"the run's learner is {type(learner).__name__}, not LWPR"
+        )
+    params = learner.get_params()
+    traj = star_trajectory(load_robot(spec.target), spec.target,
+                           star_key(spec.target, spec.star, spec.planar))  # fmt: skip
+    physics = make_learner(spec.target, traj, "rbd-lwpr")
+    residual = {k: v for k, v in params.items() if k != "norm_in"}
+    return physics.set_params(norm_in=params["norm_in"], residual=residual)
+
+
+def _physics_prior(store: Store, spec: RunSpec, learner) -> Prepared:
+    """No transfer: :func:`physics_learner` as it starts, what the target's own card gives."""
+    return Prepared(physics_learner(spec, learner), 0.0, {"physics_prior": "card"})
+
+
+def _transfer_physics(store: Store, spec: RunSpec, learner) -> Prepared:
+    """Channel 4: :func:`physics_learner` with its residual learner pre-trained on the sources'
+    mapped experience (the run's map, lines and strength), each sample's residual from the
+    card's rigid-body model; the rigid-body parameters start at the card's, untouched."""
+    settings = INITS.get(spec.init).settings()
+    physics = physics_learner(spec, learner)
+    X, tau, stats = transferred_samples(store, spec)
+    physics.learn_residual_prior(X, tau, settings.strength)
+    stats.update(prior_strength=settings.strength, n_pretrained=int(len(X)))
+    return Prepared(physics, correspondence_babbling(store, spec, spec.target).duration, stats)
+
+
+INITS.add("rbd-prior", Initialisation(
+    _physics_prior, "card's rigid-body model + LWPR residual", seeded=False,
+    description="no transfer: the card's rigid-body model (identified online) with the run's "
+    "LWPR on its residual"))  # fmt: skip
+for _name, _lines, _label in (("transfer-rbd", None, "ridge into the physics prior"),
+                              ("transfer-rbd-b1", 1, "ridge into the physics prior, 1 line")):
+    INITS.add(_name, Initialisation(
+        _transfer_physics, _label, needs_source=True, needs=TRANSFER_NEEDS,
+        description="the card's rigid-body model with an LWPR residual pre-trained on the "
+        "ridge-mapped source experience (strength 0.3"
+        + (")" if _lines is None else f", {_lines} babbling line per star)"),
+        transfer=TransferSettings(map="ridge", strength=0.3, babble_lines=_lines)))  # fmt: skip
+del _name, _lines, _label
 
 
 # --------------------------------------------------------------------------- ablations (E6-ablate)

@@ -184,6 +184,14 @@ add("E6-select-r4", "round 4: choosing among new transfer channels (seeds 0-4 on
 #: Chosen by the round-4 rule (E6-select-r4) on seeds 0-1 (of the declared 0-4: the shared
 #: machine left no time for more); reported by E6 on seeds 5-9.
 CHOSEN: tuple[str, ...] = ("task-ridge",)
+#: Round 5 (issue 26's channel 4, docs/protocol.md "Round 5"): the source's experience into the
+#: physics prior's residual, with all 12 or 1 babbling line per star, beside round 4's choice;
+#: the physics prior without transfer (``rbd-prior``) is a baseline, never chosen. The round-4
+#: rule, seeds 0-4 only, on the ideal arms and under ``--realism realistic``.
+R5_CANDIDATES = ("transfer-rbd", "transfer-rbd-b1", *CHOSEN)
+add("E6-select-r5", "round 5: transfer into the physics prior (seeds 0-4 only)", E1_PAIRS,
+    R5_CANDIDATES, 16, GOAL_CLAIM, baselines=("rbd-prior",), run_options=OPTIONS, report=report,
+    claims=claims, options={"rule": "achieved"})  # fmt: skip
 add("E6", "round 4: the chosen transfer method against scratch, random and the paper's, "
     "youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS, CHOSEN, 16, GOAL_CLAIM,
     run_options=OPTIONS, report=report, claims=claims)  # fmt: skip
