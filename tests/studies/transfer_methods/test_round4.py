@@ -90,3 +90,25 @@ def test_the_report_table_names_intervals_and_the_goal():
     assert "time to accuracy [s]" in scratch
     row = next(r for r in rows if r["target"] == "youbot" and r["init"] == "task-ridge")
     assert row["seeds"] == 3 and row["fraction_2"] > 0.8
+
+
+def test_round_5_never_chooses_the_physics_prior_and_names_what_the_source_adds():
+    at_floor = lambda seed: np.full(30, 0.5e-3)  # noqa: E731 - every level at trial 1
+    slower = lambda seed: np.r_[4.0, 3.0, np.full(28, 1.0)] * 1e-3  # noqa: E731
+    recs = _records(slower, babbling=1.2)
+    for r in recs:
+        if r["spec"]["init"] == "task-ridge":
+            r["spec"]["init"] = "transfer-rbd-b1"
+    recs += [{**r, "babbling_time": 0.0, "spec": {**r["spec"], "init": "rbd-prior",
+                                                  "source": None, "latent_dim": None}}
+             for r in _records(at_floor) if r["spec"]["init"] == "task-ridge"]  # fmt: skip
+    groups = group_records(recs)
+    exp = EXPERIMENTS["E6-select-r5"]
+    chosen, score = r4.choose(groups, exp)
+    assert chosen == "transfer-rbd-b1" and "rbd-prior" not in score
+    prior = r4.measures(groups, exp, "youbot", "rbd-prior")
+    method = r4.measures(groups, exp, "youbot", "transfer-rbd-b1")
+    assert prior["score"] == pytest.approx(1.0) and method["score"] < 1.0
+    (youbot, _) = r4.claims(groups, exp)
+    assert "transfer-rbd-b1" in youbot["measured"]
+    assert f"the source adds {method['score'] - 1.0:+.2f}" in youbot["measured"]

@@ -136,6 +136,11 @@ def report(ctx, exp: Experiment):
         *md,
         "",
     ]
+    if PHYSICS_PRIOR in exp.inits:
+        lines += [f"`{PHYSICS_PRIOR}` is the physics prior alone (the target's card: its "
+                  "rigid-body model, identified online, with LWPR on the residual; nothing "
+                  "transferred, no babbling): a baseline, never chosen. A channel-4 candidate's "
+                  "fraction minus its own is what the source contributes.", ""]  # fmt: skip
     if exp.options.get("rule") == "achieved":
         chosen, score = choose(ctx.groups, exp)
         lines += [f"By the round-4 rule: {chosen or 'no complete candidate'}.", ""]
@@ -163,12 +168,29 @@ def claims(groups, exp: Experiment) -> list[dict]:
             "30 within 5 % of scratch's",
             "goal of issue 26",
             f"best {best}: fractions " + " / ".join(_ci(v) for v in m["fraction_ci"])
-            + "; trial 30 / scratch " + "; ".join(_ci(v) for v in m["final_ci"]),
+            + "; trial 30 / scratch " + "; ".join(_ci(v) for v in m["final_ci"])
+            + _beside_prior(groups, exp, target, m),
             "reproduced" if meets_goal(m) else "not reproduced",
         ))  # fmt: skip
     return out
 
 
+def _beside_prior(groups, exp: Experiment, target: str, m: dict) -> str:
+    """Round 5: the physics prior's own score beside a candidate's (what the source adds is
+    the difference), or "" where the experiment has no ``rbd-prior``."""
+    if PHYSICS_PRIOR not in exp.inits:
+        return ""
+    p = measures(groups, exp, target, PHYSICS_PRIOR)
+    if p is None:
+        return ""
+    gain = m["score"] - p["score"]
+    return (f"; the physics prior without transfer ({PHYSICS_PRIOR}): smallest fraction "
+            f"{_ci(p['fraction_ci'][int(np.argmin([v[0] for v in p['fraction_ci']]))])}, so the "
+            f"source adds {gain:+.2f}")  # fmt: skip
+
+
+#: Round 5's baseline: the target's card as a physics prior, nothing transferred.
+PHYSICS_PRIOR = "rbd-prior"
 #: Every round-4 run starts each trial at a seeded ±2 mrad jitter of the start posture.
 OPTIONS = ((START_JITTER, 0.002),)
 GOAL_CLAIM = "beyond the paper: a new robot should save ≥ 0.6 of what any method could (issue 26)"
