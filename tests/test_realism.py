@@ -267,3 +267,24 @@ def test_babbling_under_a_preset_is_its_own_measured_file(tmp_path):
     step = realism_of("planar2", "realistic-sensing").sensing.step
     n = ideal.X.shape[1] // 3
     np.testing.assert_allclose(real.X[:, :n] / step, np.rint(real.X[:, :n] / step), atol=1e-6)
+
+
+def test_babble_and_correspond_take_a_preset(tmp_path, capsys):
+    out = {}
+    for realism in (IDEAL, "realistic-sensing"):
+        folder = tmp_path / realism
+        assert main(["babble", "planar2", "--planar", "--realism", realism, "--seed", "1",
+                     "--out", str(folder / "b")]) == 0  # fmt: skip
+        assert main(["correspond", "youbot", "planar2", "--planar", "--realism", realism,
+                     "--seed", "1", "--out", str(folder / "c"), "--cache", str(folder)]) == 0  # fmt: skip
+        with np.load(folder / "b" / "babbling.npz") as f, \
+                np.load(folder / "c" / "correspondences.npz") as g:  # fmt: skip
+            out[realism] = f["X"].copy(), g["X_target"].copy()
+    step = realism_of("planar2", "realistic-sensing").sensing.step
+    X, Xt = out["realistic-sensing"]
+    np.testing.assert_allclose(X[:, :2] / step, np.rint(X[:, :2] / step), atol=1e-6)  # encoders
+    np.testing.assert_array_equal(Xt[:, :6], X)  # the same measured babbling
+    assert not np.array_equal(X, out[IDEAL][0])
+    with pytest.raises(SystemExit) as stop:
+        main(["babble", "planar2", "--planar", "--realism", "realistc", "--out", str(tmp_path)])
+    assert stop.value.code == 2 and "--realism" in capsys.readouterr().err
