@@ -276,10 +276,11 @@ def test_babble_and_correspond_take_a_preset(tmp_path, capsys):
         assert main(["babble", "planar2", "--planar", "--realism", realism, "--seed", "1",
                      "--out", str(folder / "b")]) == 0  # fmt: skip
         assert main(["correspond", "youbot", "planar2", "--planar", "--realism", realism,
-                     "--seed", "1", "--out", str(folder / "c"), "--cache", str(folder)]) == 0  # fmt: skip
-        with np.load(folder / "b" / "babbling.npz") as f, \
-                np.load(folder / "c" / "correspondences.npz") as g:  # fmt: skip
-            out[realism] = f["X"].copy(), g["X_target"].copy()
+                     "--seed", "1", "--out", str(folder / "c"), "--cache", str(folder)]) == 0
+        with np.load(folder / "b" / "babbling.npz") as f:
+            X = f["X"].copy()
+        with np.load(folder / "c" / "correspondences.npz") as g:
+            out[realism] = X, g["X_target"].copy()
     step = realism_of("planar2", "realistic-sensing").sensing.step
     X, Xt = out["realistic-sensing"]
     np.testing.assert_allclose(X[:, :2] / step, np.rint(X[:, :2] / step), atol=1e-6)  # encoders

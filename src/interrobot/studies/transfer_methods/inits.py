@@ -28,9 +28,9 @@ from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import make_learner
+from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learners.lwpr import LWPR
 from interrobot.learners.semiparametric import SemiParametric
-from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learning import pretrain
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
