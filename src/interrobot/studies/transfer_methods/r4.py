@@ -183,10 +183,9 @@ def _beside_prior(groups, exp: Experiment, target: str, m: dict) -> str:
     p = measures(groups, exp, target, PHYSICS_PRIOR)
     if p is None:
         return ""
-    gain = m["score"] - p["score"]
+    worst = min(p["fraction_ci"], key=lambda v: v[0])
     return (f"; the physics prior without transfer ({PHYSICS_PRIOR}): smallest fraction "
-            f"{_ci(p['fraction_ci'][int(np.argmin([v[0] for v in p['fraction_ci']]))])}, so the "
-            f"source adds {gain:+.2f}")  # fmt: skip
+            f"{_ci(worst)}, so the source adds {m['score'] - p['score']:+.2f}")  # fmt: skip
 
 
 #: Round 5's baseline: the target's card as a physics prior, nothing transferred.
