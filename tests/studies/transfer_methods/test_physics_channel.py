@@ -44,6 +44,7 @@ def test_the_physics_prior_starts_at_the_cards_rigid_body_model(store, traj):
     prepared = _prepare(store, traj, "rbd-prior", run_lwpr)
     physics = prepared.learner
     assert isinstance(physics, SemiParametric) and prepared.babbling_time == 0.0
+    assert prepared.stats["learner_used"].startswith("rbd-lwpr")  # the record says so
     X = _queries(traj)
     card = make_learner("planar2", traj, "rbd")  # the card's model, nothing learned
     np.testing.assert_allclose(physics.predict(X), card.predict(X), rtol=1e-12, atol=1e-12)

@@ -253,9 +253,13 @@ def physics_learner(spec: RunSpec, learner) -> SemiParametric:
     return physics.set_params(norm_in=params["norm_in"], residual=residual)
 
 
+#: What a run's record says it learned with (its ``learner`` entry is the key's LWPR).
+USED = "rbd-lwpr: the card's rigid-body model, the key's LWPR on its residual"
+
+
 def _physics_prior(store: Store, spec: RunSpec, learner) -> Prepared:
     """No transfer: :func:`physics_learner` as it starts, what the target's own card gives."""
-    return Prepared(physics_learner(spec, learner), 0.0, {"physics_prior": "card"})
+    return Prepared(physics_learner(spec, learner), 0.0, {"learner_used": USED})
 
 
 def _transfer_physics(store: Store, spec: RunSpec, learner) -> Prepared:
@@ -266,7 +270,7 @@ def _transfer_physics(store: Store, spec: RunSpec, learner) -> Prepared:
     physics = physics_learner(spec, learner)
     X, tau, stats = transferred_samples(store, spec)
     physics.learn_residual_prior(X, tau, settings.strength)
-    stats.update(prior_strength=settings.strength, n_pretrained=int(len(X)))
+    stats.update(prior_strength=settings.strength, n_pretrained=int(len(X)), learner_used=USED)
     return Prepared(physics, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
