@@ -289,3 +289,26 @@ def test_babble_and_correspond_take_a_preset(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["babble", "planar2", "--planar", "--realism", "realistc", "--out", str(tmp_path)])
     assert stop.value.code == 2 and "--realism" in capsys.readouterr().err
+
+
+def test_the_compiled_physics_step_arithmetic_is_the_numpy_expressions_to_the_bit():
+    from interrobot.realism import _encode_and_filter, _lagged_pd, _pd_on_measured
+
+    rng = np.random.default_rng(3)
+    n = 5
+    ctrl, qm, vm, qpos, qvel = (rng.normal(size=n) for _ in range(5))
+    kp, kd = rng.uniform(10, 900, n), rng.uniform(1, 50, n)
+    out = np.empty(n)
+    _pd_on_measured(ctrl, kp, kd, qm, vm, qpos, qvel, out)
+    np.testing.assert_array_equal(out, ctrl - kp * (qm - qpos) - kd * (vm - qvel))
+    limits, u, alpha = np.full(n, 50.0), rng.normal(size=n), 0.28
+    expected = u + alpha * (np.clip(ctrl - kp * qm - kd * vm, -limits, limits) - u)
+    _lagged_pd(ctrl, kp, kd, qm, vm, limits, alpha, u)
+    np.testing.assert_array_equal(u, expected)  # some entries clipped at ±50, some not
+    assert (np.abs(ctrl - kp * qm - kd * vm) > 50).any() and (np.abs(expected) < 50).any()
+    step, dt, a = 2 * np.pi / 2**18, 5e-4, 0.85
+    q = np.rint(qpos / step) * step
+    v_expected = a * vm + (1 - a) * (q - qm) / dt
+    _encode_and_filter(qpos, step, a, dt, qm, vm)
+    np.testing.assert_array_equal(qm, q)
+    np.testing.assert_array_equal(vm, v_expected)

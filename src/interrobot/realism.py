@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from interrobot.exceptions import InvalidParameterError
 from interrobot.registry import Registry
@@ -305,6 +306,35 @@ def quantise(q: np.ndarray, step: float) -> np.ndarray:
     return np.rint(q / step) * step
 
 
+# The per-physics-step arithmetic of :class:`Hardware`, compiled (Python's per-call cost was
+# twice MuJoCo's step); each is the NumPy expression in its docstring, element by element in the
+# same order, so the results are the same to the bit (tests/test_realism.py).
+@njit(cache=True, nogil=True)
+def _pd_on_measured(ctrl, kp, kd, q_meas, v_meas, qpos, qvel, out):  # pragma: no cover
+    """out = ctrl − kp (q_meas − qpos) − kd (v_meas − qvel): the set-point corrected so that
+    MuJoCo's PD acts on the measured state."""
+    for i in range(out.shape[0]):
+        out[i] = ctrl[i] - kp[i] * (q_meas[i] - qpos[i]) - kd[i] * (v_meas[i] - qvel[i])
+
+
+@njit(cache=True, nogil=True)
+def _lagged_pd(ctrl, kp, kd, q_meas, v_meas, limits, alpha, u):  # pragma: no cover
+    """u += α (clip(ctrl − kp q_meas − kd v_meas, ±limits) − u): the PD on the measured state
+    through the torque lag."""
+    for i in range(u.shape[0]):
+        cmd = min(max(ctrl[i] - kp[i] * q_meas[i] - kd[i] * v_meas[i], -limits[i]), limits[i])
+        u[i] += alpha * (cmd - u[i])
+
+
+@njit(cache=True, nogil=True)
+def _encode_and_filter(qpos, step, alpha, dt, q_meas, v_meas):  # pragma: no cover
+    """q = rint(qpos / step) · step; v_meas = α v_meas + (1 − α)(q − q_meas) / dt; q_meas = q."""
+    for i in range(qpos.shape[0]):
+        q = np.rint(qpos[i] / step) * step
+        v_meas[i] = alpha * v_meas[i] + (1 - alpha) * (q - q_meas[i]) / dt
+        q_meas[i] = q
+
+
 def lag_factor(dt: float, time_constant: float) -> float:
     """α of the exact discretisation of a first-order lag over a step dt with the input held:
     y ← y + α (u − y), α = 1 − exp(−dt / T)."""
@@ -430,10 +460,8 @@ class Hardware:
         if self.sensing is None:
             self.q_meas, self.v_meas = d.qpos.copy(), d.qvel.copy()
             return
-        q = quantise(d.qpos, self.sensing.step)
-        a = self.alpha_v
-        self.v_meas = a * self.v_meas + (1 - a) * (q - self.q_meas) / self.dt
-        self.q_meas = q
+        _encode_and_filter(d.qpos, self.sensing.step, self.alpha_v, self.dt, self.q_meas,
+                           self.v_meas)  # fmt: skip
 
     def step(self, robot: Robot, tau_ff, q_ref, qd_ref) -> StepResult:
         """``Robot.step`` through the sensors and motors: the measured sample of the period."""
@@ -448,12 +476,14 @@ class Hardware:
             ctrl = np.broadcast_to(ctrl, (robot.n_substeps, self.n))
         limits = robot.torque_limits
         forces = robot._forces
+        kp_n, kd_n = (np.broadcast_to(np.asarray(g, dtype=float), (self.n,)) for g in (kp, kd))
         for k in range(robot.n_substeps):
             if self.actuation is None:
-                d.ctrl[:] = ctrl[k] - kp * (self.q_meas - d.qpos) - kd * (self.v_meas - d.qvel)
+                _pd_on_measured(ctrl[k], kp_n, kd_n, self.q_meas, self.v_meas, d.qpos, d.qvel,
+                                d.ctrl)  # fmt: skip
             else:
-                cmd = np.clip(ctrl[k] - kp * self.q_meas - kd * self.v_meas, -limits, limits)
-                self.u += self.alpha_u * (cmd - self.u)
+                _lagged_pd(ctrl[k], kp_n, kd_n, self.q_meas, self.v_meas, limits, self.alpha_u,
+                           self.u)  # fmt: skip
                 d.ctrl[:] = self.u
             mujoco.mj_step(m, d)
             forces[k] = d.actuator_force
