@@ -51,3 +51,36 @@ def test_select_transfer_refuses_a_missing_store_and_an_empty_one(tmp_path, caps
     assert err.count("\n") == 0 and "no candidate of E6-select has finished runs" in err
     assert main(["select-transfer", str(tmp_path), "--experiment", "E99"]) == 2
     assert "unknown experiment 'E99'" in capsys.readouterr().err
+
+
+def test_select_transfer_reads_the_runs_of_the_realism_it_is_given(tmp_path, monkeypatch, capsys):
+    from interrobot.studies.transfer_methods import select
+
+    fast = list(np.r_[3.0, np.full(29, 1.0)] * 1e-3)
+    asked = []
+
+    class Runs:  # the store of a realistic selection: only realistic runs are in it
+        def __init__(self, root):
+            pass
+
+        def has(self, spec):
+            asked.append(spec.realism)
+            return spec.realism == "realistic"
+
+        def load(self, spec):
+            errors = SCRATCH if spec.init == "scratch" else fast
+            rec = record(spec.target, spec.star, spec.init, errors, spec.seed, spec.source,
+                         spec.latent_dim)  # fmt: skip
+            rec["spec"].update(realism=spec.realism, options=[list(o) for o in spec.options])
+            return rec
+
+    monkeypatch.setattr(select, "Store", Runs)
+    argv = ["select-transfer", str(tmp_path), "--experiment", "E6-select-r5", "--seeds", "0-1"]
+    assert main([*argv, "--realism", "realistic"]) == 0
+    out = capsys.readouterr().out
+    assert "chosen on seeds 0, 1:" in out and set(asked) == {"realistic"}
+    asked.clear()
+    assert main(argv) == 2  # the ideal arm's runs are not there
+    assert "no candidate of E6-select-r5" in capsys.readouterr().err and set(asked) == {"ideal"}
+    assert main([*argv, "--realism", "realistc"]) == 2
+    assert "realistc" in capsys.readouterr().err

@@ -5,7 +5,8 @@ STORE is the store of a ``reproduce E6-select --seeds 0-4`` run (or of the selec
 named by ``--experiment``, e.g. E6-select-babble; E6-select-r4 is judged by round 4's rule:
 achieved fractions with intervals, trial 30 non-inferior first). Prints the E6 table of those
 seeds and the chosen method; reads no run of any other seed. The candidates are the experiment's
-initialisations other than scratch, random and the paper's transfer-pa.
+initialisations other than scratch, random and the paper's transfer-pa. ``--realism`` reads
+the runs of a selection made under a realism preset (``reproduce ... --realism NAME``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from interrobot.analysis.groups import group_records
 from interrobot.arguments import format_seeds, seeds_type
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidParameterError
+from interrobot.realism import IDEAL, canonical_realism
 from interrobot.studies.transfer_methods import r4
 from interrobot.studies.transfer_methods.e6 import candidates, table
 
@@ -36,6 +38,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="selection seeds (default 0-4; 5-9 are for the reports)")  # fmt: skip
     p.add_argument("--experiment", default="E6-select",
                    help="the selection experiment (default E6-select)")  # fmt: skip
+    p.add_argument("--realism", default=IDEAL, metavar="NAME[:setting=value,...]",
+                   help="the realism preset its runs were made under (reproduce --realism; "
+                   "default ideal)")  # fmt: skip
     p.set_defaults(func=run)
     return p
 
@@ -61,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(f"store {args.store!r} is not a folder")
     (exp,) = get_experiments([args.experiment])
     store = Store(args.store)
-    records = [store.load(s) for s in exp.runs(args.seeds) if store.has(s)]
+    realism = canonical_realism(args.realism)
+    records = [store.load(s) for s in exp.runs(args.seeds, realism=realism) if store.has(s)]
     groups = group_records(records)
     if exp.options.get("rule") == "achieved":  # round 4's measures and rule
         print("\n".join(_achieved_lines(groups, exp, args.seeds)))
