@@ -68,3 +68,16 @@ def test_an_experiment_with_the_jitter_has_a_scratch_run_per_seed():
     jittered = Experiment(**kw, run_options=((START_JITTER, 0.002),)).runs((0, 1, 2))
     assert sorted(s.seed for s in jittered if s.init == "scratch") == [0, 1, 2]
     assert all(s.option(START_JITTER) == 0.002 for s in jittered)
+
+
+def test_a_deterministic_initialisation_gets_a_run_per_seed_under_the_jitter_as_scratch():
+    from interrobot.studies.transfer_methods import inits  # noqa: F401 - registers rbd-prior
+
+    kw = dict(name="X", title="x", pairs=(("pincher", "youbot"),), stars=("1",),
+              inits=("scratch", "rbd-prior"), latent_dims=(16,))  # fmt: skip
+    plain = Experiment(**kw).runs((0, 1, 2))
+    assert [s.seed for s in plain if s.init == "rbd-prior"] == [0]  # one run serves every seed
+    jittered = Experiment(**kw, run_options=((START_JITTER, 0.002),)).runs((0, 1, 2))
+    assert sorted(s.seed for s in jittered if s.init == "rbd-prior") == [0, 1, 2]
+    real = Experiment(**kw).runs((0, 1), realism="realistic")
+    assert sorted(s.seed for s in real if s.init == "rbd-prior") == [0, 1]

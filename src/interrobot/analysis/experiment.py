@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from interrobot.engine.inits import INITS
-from interrobot.engine.spec import BASELINE, PAPER_LEARNER, RunSpec
+from interrobot.engine.spec import BASELINE, PAPER_LEARNER, SEEDED_OPTIONS, RunSpec
 from interrobot.exceptions import InvalidParameterError
 from interrobot.realism import IDEAL
 from interrobot.registry import Registry
@@ -136,8 +136,12 @@ class Experiment:
 
     def _init_runs(self, init: str, seeds, source: str, common: dict) -> list[RunSpec]:
         entry = INITS.get(init)
-        if not entry.seeded:
-            return [] if init == BASELINE else [RunSpec(init=init, **common)]
+        if init == BASELINE:
+            return []  # made with the grid's scratch runs
+        if not entry.seeded:  # one run, or one per seed as scratch's (scratch_spec)
+            one = RunSpec(init=init, **common)
+            if not (one.seeded_realism or any(k in SEEDED_OPTIONS for k, _ in one.options)):
+                return [one]
         if not entry.needs_source:
             return [RunSpec(init=init, seed=seed, **common) for seed in seeds]
         return [
