@@ -213,6 +213,10 @@ R5_CANDIDATES = ("transfer-rbd", "transfer-rbd-b1", *CHOSEN)
 add("E6-select-r5", "round 5: transfer into the physics prior (seeds 0-4 only)", E1_PAIRS,
     R5_CANDIDATES, 16, GOAL_CLAIM, baselines=("rbd-prior",), run_options=OPTIONS, report=report,
     claims=claims, options={"rule": "achieved"})  # fmt: skip
-add("E6", "round 4: the chosen transfer method against scratch, random and the paper's, "
-    "youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS, CHOSEN, 16, GOAL_CLAIM,
-    run_options=OPTIONS, report=report, claims=claims)  # fmt: skip
+#: Chosen by the round-4 rule among round 5's candidates on seeds 0-4 of the ideal arms
+#: (``interrobot select-transfer STORE --experiment E6-select-r5``); reported by E6 on seeds 5-9.
+R5_CHOSEN: tuple[str, ...] = ("transfer-rbd-b1",)
+add("E6", "rounds 4 and 5: the chosen transfer methods against scratch, random, the paper's "
+    "and the physics prior alone, youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS,
+    (*CHOSEN, *R5_CHOSEN), 16, GOAL_CLAIM, run_options=OPTIONS, report=report, claims=claims,
+    baselines=("random", "transfer-pa", PHYSICS_PRIOR))  # fmt: skip
