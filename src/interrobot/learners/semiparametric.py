@@ -32,7 +32,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from interrobot.exceptions import InvalidInputError
-from interrobot.learners.base import Ability, norm_in_for
+from interrobot.learners.base import Ability, abilities_of, norm_in_for
 from interrobot.learners.lwpr import LWPR, lwpr_settings
 from interrobot.learners.rbd import RigidBodyLearner, default_rbd, rbd_settings
 from interrobot.learners.rff import ISSGPR, issgpr_settings
@@ -168,7 +168,7 @@ class SemiParametric(RegressorMixin, BaseEstimator):
             )
         if not (np.isfinite(strength) and 0.0 < strength <= 1.0):
             raise InvalidInputError(f"strength must be in (0, 1], got {strength!r}")
-        if strength != 1.0 and not hasattr(self.residual_, "discount"):
+        if strength != 1.0 and Ability.DISCOUNT not in abilities_of(self.residual_):
             raise InvalidInputError(
                 f"strength {strength} needs a residual learner that can discount its data; "
                 f"{type(self.residual_).__name__} cannot"
