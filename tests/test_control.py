@@ -81,6 +81,17 @@ def test_nonfinite_feedforward_is_counted_not_applied(two_link, traj):
     assert np.all(np.isfinite(log.q))
 
 
+class HugeFeedForward(FeedForward):
+    def predict(self, q, qd, qdd):
+        return np.full_like(q, 1e308)  # finite, though their sum is not
+
+
+def test_a_huge_finite_feedforward_is_clipped_not_counted_as_nonfinite(two_link, traj):
+    log, m = run_trial(two_link, traj, HugeFeedForward())
+    assert m.ff_nonfinite == 0 and np.all(log.tau_ff == 1e308)
+    assert np.all(np.abs(log.tau) <= 40.0 + 1e-9)  # the motor's limit
+
+
 def test_divergence_ends_the_trial_and_keeps_what_was_done(two_link, traj, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder
 

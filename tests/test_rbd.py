@@ -229,6 +229,22 @@ def test_predictions_use_the_projection_and_the_recursion_keeps_its_estimate():
     np.testing.assert_allclose(raw.parameters_, model.theta_)
 
 
+def test_an_update_and_a_prediction_at_one_sample_share_its_regressor_exactly():
+    model = default_rbd(get_spec("arm3"))
+    rng = np.random.default_rng(7)
+    X, Y = _data(model, 1.2 * nominal_parameters(model.arm), rng, 12)
+    for i in range(len(X) - 1):
+        model.update_one(X[i], Y[i])
+        at_x, at_next = model.predict_one(X[i]), model.predict_one(X[i + 1])
+        at_x_again = model.predict_one(X[i])
+        for x, p in ((X[i], at_x), (X[i + 1], at_next), (X[i], at_x_again)):
+            np.testing.assert_array_equal(p, model.regressor(x) @ model.parameters_)
+    # A caller that changes the array regressor() gave changes no later prediction.
+    expected = model.predict_one(X[0])
+    model.regressor(X[0])[:] = 1e6
+    np.testing.assert_array_equal(model.predict_one(X[0]), expected)
+
+
 # ------------------------------------------------------------------------ estimator contract
 def test_contract_fit_partial_fit_params_and_files(tmp_path):
     spec = get_spec("pincher")

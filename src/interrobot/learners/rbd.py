@@ -48,6 +48,7 @@ Example (the nominal model predicts before any sample; a sample updates it):
 from __future__ import annotations
 
 import json
+import math
 import os
 from typing import Any
 
@@ -383,6 +384,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
         self._data = self._model.createData()
         self._qpos0 = np.asarray(self.arm["qpos0"], dtype=float)
         self._gravcomp = np.repeat(np.asarray(self.arm["gravcomp"], dtype=float), N_LINK)
+        self._has_gravcomp = bool(self._gravcomp.any())
         self._out = np.broadcast_to(np.asarray(self.norm_out, dtype=float), (n,)).copy()
         if self._out.shape != (n,) or np.any(self._out <= 0) or not np.all(np.isfinite(self._out)):
             raise InvalidInputError(f"norm_out must be {n} positive torques, got {self.norm_out}")
@@ -391,6 +393,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
         self._fw = np.maximum(np.asarray(self.arm["friction_width"], dtype=float),
                               float(self.coulomb_velocity))  # fmt: skip
         self._phi = np.zeros((n, N_JOINT * n))
+        self._phi_at = None  # the x (bytes) self._phi holds the regressor of, if any
         p = N_JOINT * n
         self._work = (np.empty((p, n)), np.empty((n, n)))
         self._diag = (np.arange(n), N_LINK * n + np.arange(n))
@@ -404,32 +407,48 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
 
     def __getstate__(self) -> dict:
         state = dict(super().__getstate__())
-        for name in ("_model", "_data", "_phi", "_used", "_work", "_diag"):
+        for name in ("_model", "_data", "_phi", "_phi_at", "_used", "_work", "_diag"):
             state.pop(name, None)
         return state
 
     # ------------------------------------------------------------------ the regressor
     def regressor(self, x: np.ndarray) -> np.ndarray:
-        """Y(q, q̇, q̈) of one sample x = (q, q̇, q̈): (n, 13n), τ = Y θ [N·m]. The returned
-        array is reused by the next call."""
+        """Y(q, q̇, q̈) of one sample x = (q, q̇, q̈): (n, 13n), τ = Y θ [N·m], a new array."""
         self._ready()
+        return self._regressor_at(np.asarray(x, dtype=float)).copy()
+
+    def _regressor_at(self, x: np.ndarray) -> np.ndarray:
+        """``regressor(x)`` in the learner's own array (never handed out: ``_regress`` writes
+        only its non-zero entries), computed again only for a new x: an update and the
+        prediction after it at the same sample (the semi-parametric residual's label) share
+        one."""
+        key = x.tobytes()
+        if key != self._phi_at:
+            self._regress(x)
+            self._phi_at = key
+        return self._phi
+
+    def _regress(self, x: np.ndarray) -> np.ndarray:
         n = self.n_outputs_
         q, v, a = x[:n] - self._qpos0, x[n : 2 * n], x[2 * n :]
         phi = self._phi
         m, d = self._model, self._data
         phi[:, : N_LINK * n] = pin.computeJointTorqueRegressor(m, d, q, v, a)
-        if self._gravcomp.any():  # MuJoCo cancels that fraction of each link's weight
+        if self._has_gravcomp:  # MuJoCo cancels that fraction of each link's weight
             g = pin.computeJointTorqueRegressor(m, d, q, 0 * v, 0 * a)
             phi[:, : N_LINK * n] -= g * self._gravcomp
         rows, k = self._diag
         phi[rows, k] = v
-        phi[rows, k + n] = np.clip((v + a / self._fb) / self._fw, -1.0, 1.0)
+        # np.clip's own arithmetic for finite values, without its slower wrapper
+        phi[rows, k + n] = np.minimum(np.maximum((v + a / self._fb) / self._fw, -1.0), 1.0)
         phi[rows, k + 2 * n] = a
         return phi
 
     def _check_x(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        if x.shape != (self.n_features_in_,) or not np.all(np.isfinite(x)):
+        if x.shape != (self.n_features_in_,) or not (  # a finite sum: every entry is finite
+            math.isfinite(x.sum()) or np.all(np.isfinite(x))
+        ):
             raise InvalidInputError(
                 f"x must be {self.n_features_in_} finite values (q, q̇, q̈ of "
                 f"{self.n_outputs_} joints); got shape {x.shape}"
@@ -450,7 +469,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
     def predict_one(self, x: np.ndarray) -> np.ndarray:
         """τ [N·m] of one sample x = (q, q̇, q̈), shape (n,)."""
         self._ready()
-        return self.regressor(self._check_x(x)) @ self.parameters_
+        return self._regressor_at(self._check_x(x)) @ self.parameters_
 
     def predict(self, X: Any) -> np.ndarray:
         """τ of rows X (m, 3n): (m, n)."""
@@ -506,10 +525,10 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
         """One recursive least-squares step with the sample (x, τ): O((13n)²·n)."""
         self._ready()
         y = np.asarray(y, dtype=float)
-        if y.shape != (self.n_outputs_,) or not np.all(np.isfinite(y)):
+        if y.shape != (self.n_outputs_,) or not (math.isfinite(y.sum()) or np.all(np.isfinite(y))):
             raise InvalidInputError(f"y must be {self.n_outputs_} finite torques; got {y}")
         s, out = self._scale, self._out
-        phi = self.regressor(self._check_x(x)) * s / out[:, None]
+        phi = self._regressor_at(self._check_x(x)) * s / out[:, None]
         th = self.theta_ / s
         _rls_step(self.P_, th, phi, y / out - phi @ th, float(self.forgetting), *self._work)
         self.theta_ = th * s

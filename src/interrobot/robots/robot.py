@@ -11,6 +11,7 @@ the paper's I gain of 0.01 its contribution is tiny either way.
 from __future__ import annotations
 
 import copy
+import math
 import os
 from dataclasses import dataclass
 from importlib.resources import files
@@ -512,12 +513,18 @@ class Robot:
         forces = self._forces
         ctrl_view, force = d.ctrl, d.actuator_force
         step = mujoco.mj_step
-        for k in range(self.n_substeps):  # the hot loop: keep it to two copies and a step
-            ctrl_view[:] = ctrl[k]
+        for ctrl_k, force_k in zip(ctrl, forces):  # the hot loop: two copies and a step
+            ctrl_view[:] = ctrl_k
             step(m, d)
-            forces[k] = force  # the force MuJoCo applied during this step
-        self._check_diverged()
-        return StepResult(q0, qd0, (d.qvel - qd0) / self.control_dt, forces.mean(axis=0))
+            force_k[:] = force  # the force MuJoCo applied during this step
+        # A finite sum means every entry is finite (an inf or NaN makes it non-finite), so the
+        # full check runs only when something may be wrong.
+        if d.warning.number.any() or not math.isfinite(d.qpos.sum() + d.qvel.sum()):
+            self._check_diverged()
+        # ndarray.mean's own arithmetic (the sum over axis 0, then a division by the count)
+        # without its Python wrapper, which costs more than the sum here.
+        tau = np.add.reduce(forces, axis=0) / self.n_substeps
+        return StepResult(q0, qd0, (d.qvel - qd0) / self.control_dt, tau)
 
     def feedback_torque(self, q_ref: np.ndarray, qd_ref: np.ndarray) -> np.ndarray:
         """The PID's command at the current state [N·m], shape (n,): Kp (q_ref − q) +

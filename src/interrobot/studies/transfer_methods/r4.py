@@ -2,7 +2,8 @@
 at a seeded jitter of the star's start posture, so scratch has a spread; a method's achieved
 fraction (t_scratch − t) / (t_scratch − floor) at each level and its trial 30 against scratch's
 are given as seed means with 95 % Student-t intervals (docs/protocol.md, "Round 4").
-E6-select-r4 compares the new channels on seeds 0-4; E6 reports the chosen one on seeds 5-9."""
+E6-select-r4 compares the new channels on seeds 0-4, E6-r4 reports the chosen one on seeds 5-9;
+round 5's E6-select-r5 and E6 do the same for transfer into the physics prior."""
 
 from __future__ import annotations
 
@@ -216,7 +217,13 @@ add("E6-select-r5", "round 5: transfer into the physics prior (seeds 0-4 only)",
 #: Chosen by the round-4 rule among round 5's candidates on seeds 0-4 of the ideal arms
 #: (``interrobot select-transfer STORE --experiment E6-select-r5``); reported by E6 on seeds 5-9.
 R5_CHOSEN: tuple[str, ...] = ("transfer-rbd-b1",)
-add("E6", "rounds 4 and 5: the chosen transfer methods against scratch, random, the paper's "
-    "and the physics prior alone, youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS,
-    (*CHOSEN, *R5_CHOSEN), 16, GOAL_CLAIM, run_options=OPTIONS, report=report, claims=claims,
+add("E6", "round 5: the chosen transfer method against scratch, random, the paper's and the "
+    "physics prior alone, youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS,
+    R5_CHOSEN, 16, GOAL_CLAIM, run_options=OPTIONS, report=report, claims=claims,
     baselines=("random", "transfer-pa", PHYSICS_PRIOR))  # fmt: skip
+#: Round 4's report, kept as E6-r3 keeps rounds 1-3's: its choice against the same baselines
+#: (E6's runs of those, reused), outside E6 so that the suite runs only the current choice.
+add("E6-r4", "round 4: the chosen transfer method against scratch, random and the paper's, "
+    "youbot <-> pincher, d = 16, with the start jitter", E1_PAIRS, CHOSEN, 16, GOAL_CLAIM,
+    run_options=OPTIONS, report=report, claims=claims,
+    baselines=("random", "transfer-pa"))  # fmt: skip
