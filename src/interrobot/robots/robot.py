@@ -513,7 +513,7 @@ class Robot:
         forces = self._forces
         ctrl_view, force = d.ctrl, d.actuator_force
         step = mujoco.mj_step
-        for ctrl_k, force_k in zip(ctrl, forces):  # the hot loop: two copies and a step
+        for ctrl_k, force_k in zip(ctrl, forces, strict=True):  # the hot loop: 2 copies, a step
             ctrl_view[:] = ctrl_k
             step(m, d)
             force_k[:] = force  # the force MuJoCo applied during this step
