@@ -229,6 +229,40 @@ def test_run_made_with_other_learner_settings_is_refused_and_kept(copy):
     assert copy.has(SCRATCH)  # the other run still matches
 
 
+def test_a_wrapping_learners_settings_are_checked_too(copy):
+    """A physics-prior run records the rigid-body part's settings beside the key's LWPR: reused
+    while they are this version's, refused in one line once a default changed, and refused
+    when they name a learner this version does not have."""
+    from interrobot.exceptions import StaleRunError
+    from interrobot.studies.transfer_methods.inits import physics_learner, used_learner
+
+    path = copy.result_path(RANDOM)
+    entry = used_learner(physics_learner(RANDOM, make_lwpr(RANDOM)))
+    _edit_record(path, lambda r: r.update(entry))
+    assert copy.has(RANDOM)
+    weight = entry["learner_used_settings"]["params"]["rbd"]["prior_weight"]
+    _edit_record(path, lambda r: r["learner_used_settings"]["params"]["rbd"].update(
+        prior_weight=weight * 2))  # fmt: skip
+    with pytest.raises(StaleRunError) as info:
+        copy.has(RANDOM)
+    text = str(info.value)
+    assert "\n" not in text and "rbd-lwpr settings rbd" in text and "--out" in text
+    _edit_record(path, lambda r: r["learner_used_settings"].update(kind="no-such-learner"))
+    with pytest.raises(StaleRunError, match="no-such-learner"):
+        copy.has(RANDOM)
+
+
+def make_lwpr(spec):
+    """The key's learner of ``spec``, as a run builds it."""
+    from interrobot.learners import make_learner
+    from interrobot.robots import load_robot
+    from interrobot.scenarios import star_key, star_trajectory
+
+    robot = load_robot(spec.target)
+    traj = star_trajectory(robot, spec.target, star_key(spec.target, spec.star, spec.planar))
+    return make_learner(spec.target, traj, spec.learner)
+
+
 def test_learner_settings_compare_as_stored_floats_to_round_off():
     from interrobot.engine.store import _same
 

@@ -224,6 +224,7 @@ class Store:
             owner = str(rec.get(RECORD_OWNER, spec.key))  # its spec is the run (checked above)
             check_owner(path, RECORD_CHECKSUM in rec, owner, spec.key)
             _check_learner_settings(rec, spec, path)
+            _check_wrapper_settings(rec, spec, path)
             _check_realism_settings(rec, spec, path)
             self.first_log(spec)
             if spec.init == BASELINE:
@@ -373,15 +374,45 @@ def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
     expected, defaults, skip = expected_learner_params(spec)
     stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
     names = sorted((set(stored) | set(expected)) - set(skip))
+    _refuse_changed(path, spec, "learner settings", stored, expected, names,
+                    ", or name the old settings as a learner variant (NAME:param=value,...) to "
+                    "reuse the run")  # fmt: skip
+
+
+def _check_wrapper_settings(rec: dict, spec: RunSpec, path: str) -> None:
+    """An initialisation that wraps the key's learner in another registered one (the physics
+    prior's ``rbd-lwpr`` around the key's LWPR) records that learner's other settings
+    (``learner_used_settings``: its kind, its settings except the task's and those it names as
+    ``not_compared``, which the key's learner covers); they must be this version's too. Records
+    without the entry (older ones, and runs of the key's learner itself) are not checked."""
+    used = rec.get("learner_used_settings")
+    if used is None:
+        return
+    kind, stored = used.get("kind"), used.get("params")
+    if kind not in LEARNERS or not isinstance(stored, dict):
+        raise StaleRunError(
+            f"{path}: run {spec.key!r} names a learner {kind!r} this version does not have: it "
+            "is not reused; write to a new --out folder"
+        )
+    declared = declared_settings(spec.target, kind)
+    left = set(used.get("not_compared", ()))
+    expected = {k: v for k, v in json.loads(json_text(declared[0])).items() if k not in left}
+    _refuse_changed(path, spec, f"{kind} settings", stored, expected,
+                    sorted(set(stored) | set(expected)))  # fmt: skip
+
+
+def _refuse_changed(
+    path, spec: RunSpec, what: str, stored: dict, expected: dict, names, hint: str = ""
+) -> None:
+    """StaleRunError naming each of ``names`` whose stored value differs from this version's."""
     changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
     if changed:
-        what = ", ".join(
+        diff = ", ".join(
             f"{k} {_short(stored.get(k))} (now {_short(expected.get(k))})" for k in changed
         )
         raise StaleRunError(
-            f"{path}: run {spec.key!r} was made with learner settings {what}; this version's "
-            "defaults differ, so it is not reused: write to a new --out folder, or name the old "
-            "settings as a learner variant (NAME:param=value,...) to reuse the run"
+            f"{path}: run {spec.key!r} was made with {what} {diff}; this version's "
+            f"defaults differ, so it is not reused: write to a new --out folder{hint}"
         )
 
 

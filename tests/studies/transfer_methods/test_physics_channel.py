@@ -10,7 +10,7 @@ import pytest
 
 from interrobot.engine.inits import INITS, correspondence_babbling, transferred_samples
 from interrobot.engine.spec import RunSpec
-from interrobot.engine.store import Store
+from interrobot.engine.store import Store, _check_wrapper_settings
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import make_learner
 from interrobot.learners.semiparametric import SemiParametric
@@ -45,6 +45,9 @@ def test_the_physics_prior_starts_at_the_cards_rigid_body_model(store, traj):
     physics = prepared.learner
     assert isinstance(physics, SemiParametric) and prepared.babbling_time == 0.0
     assert prepared.stats["learner_used"].startswith("rbd-lwpr")  # the record says so
+    # ... with the rigid-body settings, which the store accepts as this version's
+    assert prepared.stats["learner_used_settings"]["params"]["rbd"]["prior_weight"] > 0
+    _check_wrapper_settings(prepared.stats, RunSpec(init="rbd-prior", **SMALL), "record")
     X = _queries(traj)
     card = make_learner("planar2", traj, "rbd")  # the card's model, nothing learned
     np.testing.assert_allclose(physics.predict(X), card.predict(X), rtol=1e-12, atol=1e-12)
@@ -71,6 +74,7 @@ def test_transfer_into_the_physics_prior_pretrains_only_the_residual(store, traj
     np.testing.assert_array_equal(physics.rbd_.theta_, card.theta_)
     np.testing.assert_array_equal(physics.rbd_.P_, card.P_)
     assert prepared.stats["n_pretrained"] == len(Xm) and prepared.stats["prior_strength"] == 0.3
+    _check_wrapper_settings(prepared.stats, spec, "record")  # its record would be reused
     assert prepared.babbling_time == pytest.approx(
         correspondence_babbling(store, spec, "planar2").duration)
     assert prepared.babbling_time < store.babbling("planar2", 0, True).duration  # one line

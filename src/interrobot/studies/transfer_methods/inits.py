@@ -27,13 +27,14 @@ from interrobot.engine.runs import run
 from interrobot.engine.spec import RunSpec
 from interrobot.engine.store import Store
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
-from interrobot.learners import make_learner
+from interrobot.learners import LEARNERS, make_learner
 from interrobot.learners.base import Ability, abilities_of, require
 from interrobot.learners.lwpr import LWPR
 from interrobot.learners.semiparametric import SemiParametric
 from interrobot.learning import pretrain
 from interrobot.robots import load_robot
 from interrobot.scenarios import star_key, star_trajectory
+from interrobot.storage import json_types
 from interrobot.studies.transfer_methods.residual import residual_on
 from interrobot.trajectories import states_from_positions
 from interrobot.transfer import normalised_mse
@@ -236,6 +237,10 @@ del _name, _prepare, _needs, _settings, _label, _description
 
 
 # ------------------------------------------------- round 5: into the physics prior (issue 26, 4)
+#: The registered learner a physics-prior run learns with, around the key's LWPR.
+PHYSICS_KIND = "rbd-lwpr"
+
+
 def physics_learner(spec: RunSpec, learner) -> SemiParametric:
     """The target's semi-parametric learner around the run's LWPR: the card's rigid-body model
     (identified online, as ``rbd-lwpr``) as the mean, an LWPR with the run's learner's settings
@@ -248,7 +253,7 @@ def physics_learner(spec: RunSpec, learner) -> SemiParametric:
     params = learner.get_params()
     traj = star_trajectory(load_robot(spec.target), spec.target,
                            star_key(spec.target, spec.star, spec.planar))  # fmt: skip
-    physics = make_learner(spec.target, traj, "rbd-lwpr")
+    physics = make_learner(spec.target, traj, PHYSICS_KIND)
     residual = {k: v for k, v in params.items() if k != "norm_in"}
     return physics.set_params(norm_in=params["norm_in"], residual=residual)
 
@@ -257,9 +262,21 @@ def physics_learner(spec: RunSpec, learner) -> SemiParametric:
 USED = "rbd-lwpr: the card's rigid-body model, the key's LWPR on its residual"
 
 
+def used_learner(physics: SemiParametric) -> dict:
+    """The record's entries on the learner a physics-prior run used: its name, and the settings
+    beyond the key's LWPR (its residual, which the record's ``learner`` entry covers) and the
+    task's, so that the store refuses the run once the rigid-body part's defaults change."""
+    left = ("residual",)
+    skip = {*left, *LEARNERS.get(PHYSICS_KIND).task_params}
+    params = {k: v for k, v in physics.get_params().items() if k not in skip}
+    return {"learner_used": USED, "learner_used_settings": {
+        "kind": PHYSICS_KIND, "params": json_types(params), "not_compared": list(left)}}
+
+
 def _physics_prior(store: Store, spec: RunSpec, learner) -> Prepared:
     """No transfer: :func:`physics_learner` as it starts, what the target's own card gives."""
-    return Prepared(physics_learner(spec, learner), 0.0, {"learner_used": USED})
+    physics = physics_learner(spec, learner)
+    return Prepared(physics, 0.0, used_learner(physics))
 
 
 def _transfer_physics(store: Store, spec: RunSpec, learner) -> Prepared:
@@ -270,7 +287,8 @@ def _transfer_physics(store: Store, spec: RunSpec, learner) -> Prepared:
     physics = physics_learner(spec, learner)
     X, tau, stats = transferred_samples(store, spec)
     physics.learn_residual_prior(X, tau, settings.strength)
-    stats.update(prior_strength=settings.strength, n_pretrained=int(len(X)), learner_used=USED)
+    stats.update(prior_strength=settings.strength, n_pretrained=int(len(X)),
+                 **used_learner(physics))  # fmt: skip
     return Prepared(physics, correspondence_babbling(store, spec, spec.target).duration, stats)
 
 
