@@ -8,7 +8,6 @@ measured sample (q, q̇, mean q̈, mean τ) so that a learner can update itself 
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING
@@ -219,7 +218,7 @@ class Trial:
         zero and counted); the measured sample, or None if the simulation diverged (the trial
         then ends there)."""
         k, n = self.k, self.robot.n_dof
-        if not math.isfinite(u.sum()) and not np.all(np.isfinite(u)):  # the sum: a fast pass
+        if not np.isfinite(u).all():  # (the method: np.all's wrapper costs as much again)
             self.nonfinite += 1
             u = np.zeros(n)
         self.tau_ff[k] = u

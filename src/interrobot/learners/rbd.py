@@ -48,7 +48,6 @@ Example (the nominal model predicts before any sample; a sample updates it):
 from __future__ import annotations
 
 import json
-import math
 import os
 from typing import Any
 
@@ -446,9 +445,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
 
     def _check_x(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        if x.shape != (self.n_features_in_,) or not (  # a finite sum: every entry is finite
-            math.isfinite(x.sum()) or np.all(np.isfinite(x))
-        ):
+        if x.shape != (self.n_features_in_,) or not np.isfinite(x).all():
             raise InvalidInputError(
                 f"x must be {self.n_features_in_} finite values (q, q̇, q̈ of "
                 f"{self.n_outputs_} joints); got shape {x.shape}"
@@ -525,7 +522,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
         """One recursive least-squares step with the sample (x, τ): O((13n)²·n)."""
         self._ready()
         y = np.asarray(y, dtype=float)
-        if y.shape != (self.n_outputs_,) or not (math.isfinite(y.sum()) or np.all(np.isfinite(y))):
+        if y.shape != (self.n_outputs_,) or not np.isfinite(y).all():
             raise InvalidInputError(f"y must be {self.n_outputs_} finite torques; got {y}")
         s, out = self._scale, self._out
         phi = self._regressor_at(self._check_x(x)) * s / out[:, None]

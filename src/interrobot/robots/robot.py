@@ -11,7 +11,6 @@ the paper's I gain of 0.01 its contribution is tiny either way.
 from __future__ import annotations
 
 import copy
-import math
 import os
 from dataclasses import dataclass
 from importlib.resources import files
@@ -517,10 +516,7 @@ class Robot:
             ctrl_view[:] = ctrl_k
             step(m, d)
             force_k[:] = force  # the force MuJoCo applied during this step
-        # A finite sum means every entry is finite (an inf or NaN makes it non-finite), so the
-        # full check runs only when something may be wrong.
-        if d.warning.number.any() or not math.isfinite(d.qpos.sum() + d.qvel.sum()):
-            self._check_diverged()
+        self._check_diverged()
         # ndarray.mean's own arithmetic (the sum over axis 0, then a division by the count)
         # without its Python wrapper, which costs more than the sum here.
         tau = np.add.reduce(forces, axis=0) / self.n_substeps
