@@ -250,6 +250,10 @@ def test_a_wrapping_learners_settings_are_checked_too(copy):
     _edit_record(path, lambda r: r["learner_used_settings"].update(kind="no-such-learner"))
     with pytest.raises(StaleRunError, match="no-such-learner"):
         copy.has(RANDOM)
+    for odd in ("rbd-lwpr", ["rbd-lwpr"], {"kind": ["x"]}):  # hand-edited: one line, no traceback
+        _edit_record(path, lambda r, odd=odd: r.update(learner_used_settings=odd))
+        with pytest.raises(StaleRunError, match="not reused"):
+            copy.has(RANDOM)
 
 
 def make_lwpr(spec):

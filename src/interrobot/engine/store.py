@@ -388,14 +388,15 @@ def _check_wrapper_settings(rec: dict, spec: RunSpec, path: str) -> None:
     used = rec.get("learner_used_settings")
     if used is None:
         return
-    kind, stored = used.get("kind"), used.get("params")
-    if kind not in LEARNERS or not isinstance(stored, dict):
+    kind, stored = (used.get("kind"), used.get("params")) if isinstance(used, dict) else (used, 0)
+    if not isinstance(kind, str) or kind not in LEARNERS or not isinstance(stored, dict):
         raise StaleRunError(
-            f"{path}: run {spec.key!r} names a learner {kind!r} this version does not have: it "
-            "is not reused; write to a new --out folder"
+            f"{path}: run {spec.key!r} names its learner as {_short(used)}, not a learner of "
+            "this version with its settings: it is not reused; write to a new --out folder"
         )
     declared = declared_settings(spec.target, kind)
-    left = set(used.get("not_compared", ()))
+    left = used.get("not_compared", ())
+    left = set(left) if isinstance(left, list) else set()
     expected = {k: v for k, v in json.loads(json_text(declared[0])).items() if k not in left}
     _refuse_changed(path, spec, f"{kind} settings", stored, expected,
                     sorted(set(stored) | set(expected)))  # fmt: skip
