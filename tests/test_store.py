@@ -237,8 +237,11 @@ def test_a_wrapping_learners_settings_are_checked_too(copy):
     from interrobot.studies.transfer_methods.inits import physics_learner, used_learner
 
     path = copy.result_path(RANDOM)
-    entry = used_learner(physics_learner(RANDOM, make_lwpr(RANDOM)))
+    entry = used_learner(physics_learner(RANDOM, key_learner(RANDOM)))
     _edit_record(path, lambda r: r.update(entry))
+    assert copy.has(RANDOM)
+    # A setting the record does not name (added since) counts at its default, as for the key's.
+    _edit_record(path, lambda r: r["learner_used_settings"]["params"].pop("update_rbd"))
     assert copy.has(RANDOM)
     weight = entry["learner_used_settings"]["params"]["rbd"]["prior_weight"]
     _edit_record(path, lambda r: r["learner_used_settings"]["params"]["rbd"].update(
@@ -250,13 +253,15 @@ def test_a_wrapping_learners_settings_are_checked_too(copy):
     _edit_record(path, lambda r: r["learner_used_settings"].update(kind="no-such-learner"))
     with pytest.raises(StaleRunError, match="no-such-learner"):
         copy.has(RANDOM)
-    for odd in ("rbd-lwpr", ["rbd-lwpr"], {"kind": ["x"]}):  # hand-edited: one line, no traceback
+    odd_entries = ("rbd-lwpr", ["rbd-lwpr"], {"kind": ["x"]},
+                   {**entry["learner_used_settings"], "not_compared": [["residual"]]})  # fmt: skip
+    for odd in odd_entries:  # hand-edited: one line, no traceback
         _edit_record(path, lambda r, odd=odd: r.update(learner_used_settings=odd))
         with pytest.raises(StaleRunError, match="not reused"):
             copy.has(RANDOM)
 
 
-def make_lwpr(spec):
+def key_learner(spec):
     """The key's learner of ``spec``, as a run builds it."""
     from interrobot.learners import make_learner
     from interrobot.robots import load_robot

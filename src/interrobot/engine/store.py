@@ -371,41 +371,43 @@ def _check_learner_settings(rec: dict, spec: RunSpec, path: str) -> None:
     stored = learner.get("params") if isinstance(learner, dict) else None
     if stored is None:
         return
-    expected, defaults, skip = expected_learner_params(spec)
-    stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
-    names = sorted((set(stored) | set(expected)) - set(skip))
-    _refuse_changed(path, spec, "learner settings", stored, expected, names,
-                    ", or name the old settings as a learner variant (NAME:param=value,...) to "
-                    "reuse the run")  # fmt: skip
+    _refuse_changed(path, spec, spec.learner, stored, "learner settings", hint=(
+        ", or name the old settings as a learner variant (NAME:param=value,...) to reuse the "
+        "run"))  # fmt: skip
 
 
 def _check_wrapper_settings(rec: dict, spec: RunSpec, path: str) -> None:
     """An initialisation that wraps the key's learner in another registered one (the physics
     prior's ``rbd-lwpr`` around the key's LWPR) records that learner's other settings
     (``learner_used_settings``: its kind, its settings except the task's and those it names as
-    ``not_compared``, which the key's learner covers); they must be this version's too. Records
-    without the entry (older ones, and runs of the key's learner itself) are not checked."""
+    ``not_compared``, which the key's learner covers); they must be this version's too, compared
+    as the key's learner's are. Records without the entry (older ones, and runs of the key's
+    learner itself) are not checked."""
     used = rec.get("learner_used_settings")
     if used is None:
         return
     kind, stored = (used.get("kind"), used.get("params")) if isinstance(used, dict) else (used, 0)
-    if not isinstance(kind, str) or kind not in LEARNERS or not isinstance(stored, dict):
+    left = used.get("not_compared", ()) if isinstance(used, dict) else ()
+    readable = isinstance(left, list | tuple) and all(isinstance(k, str) for k in left)
+    if not (readable and isinstance(kind, str) and kind in LEARNERS and isinstance(stored, dict)):
         raise StaleRunError(
             f"{path}: run {spec.key!r} names its learner as {_short(used)}, not a learner of "
             "this version with its settings: it is not reused; write to a new --out folder"
         )
-    declared = declared_settings(spec.target, kind)
-    left = used.get("not_compared", ())
-    left = set(left) if isinstance(left, list) else set()
-    expected = {k: v for k, v in json.loads(json_text(declared[0])).items() if k not in left}
-    _refuse_changed(path, spec, f"{kind} settings", stored, expected,
-                    sorted(set(stored) | set(expected)))  # fmt: skip
+    _refuse_changed(path, spec, kind, stored, f"{kind} settings", set(left))
 
 
 def _refuse_changed(
-    path, spec: RunSpec, what: str, stored: dict, expected: dict, names, hint: str = ""
+    path, spec: RunSpec, kind: str, stored: dict, what: str, left=(), hint: str = ""
 ) -> None:
-    """StaleRunError naming each of ``names`` whose stored value differs from this version's."""
+    """StaleRunError naming each setting of learner ``kind`` (but the task-derived ones and
+    ``left``) whose ``stored`` value differs from what this version gives ``spec``'s robot and
+    star. A setting the record does not name was added since; it matches if this version leaves
+    it at its default (which keeps the earlier behaviour)."""
+    expected, defaults, skip = expected_learner_params(spec, kind)
+    expected = {k: v for k, v in expected.items() if k not in left}
+    stored = {**{k: defaults[k] for k in expected if k not in stored and k in defaults}, **stored}
+    names = sorted((set(stored) | set(expected)) - set(skip))
     changed = [k for k in names if not _same(stored.get(k), expected.get(k))]
     if changed:
         diff = ", ".join(
@@ -432,18 +434,22 @@ def _check_realism_settings(rec: dict, spec: RunSpec, path: str) -> None:
         )
 
 
-def expected_learner_params(spec: RunSpec) -> tuple[dict, dict, tuple[str, ...]]:
+def expected_learner_params(
+    spec: RunSpec, kind: str | None = None
+) -> tuple[dict, dict, tuple[str, ...]]:
     """What a stored run's ``learner.params`` must equal to be reused: the settings this version
-    gives the key's learner, its class's defaults (a setting added after a run was made is at
-    its default there) and the task-derived settings not compared. From the learner's declared
-    settings (no robot or trajectory built); a learner that declares none is built."""
-    declared = declared_settings(spec.target, spec.learner)
+    gives the key's learner (or the registered learner ``kind``) on its robot, its class's
+    defaults (a setting added after a run was made is at its default there) and the
+    task-derived settings not compared. From the learner's declared settings (no robot or
+    trajectory built); a learner that declares none is built."""
+    kind = spec.learner if kind is None else kind
+    declared = declared_settings(spec.target, kind)
     if declared is not None:
         params, skip = declared
-        defaults = LEARNERS.get(spec.learner).estimator().get_params()
+        defaults = LEARNERS.get(kind).estimator().get_params()
         return json.loads(json_text(params)), json.loads(json_text(defaults)), skip
     params, defaults = json.loads(_built_learner_params(spec.target, spec.star, spec.planar,
-                                                        spec.learner))  # fmt: skip
+                                                        kind))  # fmt: skip
     return params, defaults, ()
 
 

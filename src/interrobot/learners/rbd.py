@@ -508,7 +508,7 @@ class RigidBodyLearner(RegressorMixin, BaseEstimator):
         A = np.linalg.inv(self.P_) * lam ** len(X)
         b = A @ (self.theta_ / s)
         for i, (x, t) in enumerate(zip(X, Y, strict=True)):
-            phi = self.regressor(x) * s / out[:, None]
+            phi = self._regressor_at(x) * s / out[:, None]
             w = lam ** (len(X) - 1 - i)
             A += w * (phi.T @ phi)
             b += w * (phi.T @ (t / out))
