@@ -17,6 +17,7 @@ from interrobot.cli import main
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import LWPR
 from interrobot.learners.base import nmse, pick_by_validation
+from interrobot.learners.rff import ISSGPR
 from interrobot.offline import fit_exact_gp, parse_columns, prequential, read_dataset
 
 
@@ -139,6 +140,25 @@ def test_prequential_matches_a_plain_loop():
             ref_model.partial_fit(x[None, :], y[None, :])
     np.testing.assert_allclose(err, np.array(ref), rtol=1e-10, atol=1e-14)
     assert spent > 0
+
+
+def test_prequential_through_a_stream_matches_a_plain_loop(monkeypatch):
+    """I-SSGPR streams (learn_stream, here 200 rows a call): the same errors as one
+    predict_one then update_one per row, over two passes; the progress counts every row."""
+    monkeypatch.setattr(offline, "STREAM_ROWS", 200)
+    X, Y = _rows(230)
+    settings = dict(n_features=20, optimize=False, random_state=3)
+    seen = []
+    err, spent = prequential(ISSGPR(**settings), X, Y, passes=2, progress=seen.append)
+    ref_model = ISSGPR(**settings)
+    ref = [np.full(2, np.nan)]
+    ref_model.update_one(X[0], Y[0])
+    for i in range(1, 2 * len(X)):
+        x, y = X[i % len(X)], Y[i % len(X)]
+        ref.append((ref_model.predict_one(x) - y) ** 2)
+        ref_model.update_one(x, y)
+    np.testing.assert_allclose(err, np.array(ref), rtol=1e-9, atol=1e-13)
+    assert sum(seen) == 2 * len(X) and spent > 0
 
 
 def test_nmse_is_mse_over_the_variance_of_each_output():

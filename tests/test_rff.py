@@ -46,6 +46,67 @@ def test_rank_one_updates_equal_the_batch_solve(lam):
     np.testing.assert_allclose(model.predict_one(X[0]), model.predict(X[:1])[0], rtol=1e-12)
 
 
+def test_qr_least_squares_update_against_a_plain_solve():
+    """[R Z; xᵀ yᵀ] rotated: R'ᵀR' = A + xxᵀ, Z' = R'w' with w' the new normal equations'
+    solution, the last row γ (y − xᵀw) with 1/γ² = 1 + xᵀA⁻¹x; R beyond the block untouched."""
+    rng = np.random.default_rng(4)
+    m, size, n_out = 25, 29, 3
+    M = rng.normal(size=(m, m))
+    A = M @ M.T + m * np.eye(m)
+    b = rng.normal(size=(m, n_out))
+    w = np.linalg.solve(A, b)
+    R = rng.normal(size=(size, size))
+    R[:m, :m] = np.linalg.cholesky(A).T
+    outside = R.copy()
+    Z = np.triu(R[:m, :m]) @ w
+    x, y = rng.normal(size=m), rng.normal(size=n_out)
+    yb = y.copy()
+    gamma = _gp.qr_rls_update(R, x.copy(), m, Z, yb)
+    Rm = np.triu(R[:m, :m])
+    A2 = A + np.outer(x, x)
+    w2 = np.linalg.solve(A2, b + np.outer(x, y))
+    np.testing.assert_allclose(Rm.T @ Rm, A2, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(Z, Rm @ w2, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(yb, gamma * (y - x @ w), rtol=1e-10)
+    assert gamma == pytest.approx(1.0 / np.sqrt(1.0 + x @ np.linalg.solve(A, x)), rel=1e-12)
+    np.testing.assert_array_equal(R[m:], outside[m:])
+    np.testing.assert_array_equal(R[:, m:], outside[:, m:])
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.99])
+def test_learn_stream_equals_predict_then_update_per_row(lam):
+    X, y = _data()
+    one = ISSGPR(n_features=30, forgetting=lam).fit(X[:120], y[:120])
+    other = ISSGPR(n_features=30, forgetting=lam).fit(X[:120], y[:120])
+    want = []
+    for i in range(120, 300):
+        want.append(one.predict_one(X[i]))
+        one.update_one(X[i], y[i])
+    got = other.learn_stream(X[120:], y[120:])
+    np.testing.assert_allclose(got, np.array(want), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(other.w_, one.w_, rtol=1e-9, atol=1e-11)
+    np.testing.assert_array_equal(np.triu(other.R_), np.triu(one.R_))
+    np.testing.assert_allclose(other.y_sq_, one.y_sq_, rtol=1e-12)
+    assert other.n_samples_seen_ == one.n_samples_seen_ == 300
+
+
+def test_learn_stream_refuses_a_bad_row_and_keeps_the_rows_before():
+    X, y = _data(60)
+    model = ISSGPR(n_features=10, optimize=False).fit(X[:10], y[:10])
+    with pytest.raises(NotFittedError):
+        ISSGPR().learn_stream(X, y)
+    with pytest.raises(InvalidInputError, match="1 outputs but the model was fitted with 2"):
+        model.learn_stream(X[10:], y[10:, :1])
+    bad = X[10:].copy()
+    bad[20] = 1e120  # beyond MAX_SCALE x the inputs' scale: refused by the kernel
+    ref = ISSGPR(n_features=10, optimize=False).fit(X[:10], y[:10])
+    ref.learn_stream(X[10:30], y[10:30])
+    with pytest.raises(InvalidInputError, match="beyond"):
+        model.learn_stream(bad, y[10:])
+    assert model.n_samples_seen_ == 30
+    np.testing.assert_array_equal(model.predict(X[:5]), ref.predict(X[:5]))
+
+
 def test_cholesky_update_and_its_solves_on_the_leading_block():
     # The kernels work on R[:m, :m] of a larger array (LGP's sparse sets) and leave the rest.
     rng = np.random.default_rng(0)

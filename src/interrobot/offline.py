@@ -294,9 +294,12 @@ def prequential(learner, X: np.ndarray, Y: np.ndarray, passes: int = 1, progress
     """Stream the rows in order ``passes`` times: predict each row, then learn it.
 
     The first row of the first pass has no prediction (nothing learned yet): its error is NaN.
-    Returns (squared errors (passes·n, n_out), seconds spent in the updates).
-    ``progress(k)`` is called after every k rows.
+    Returns (squared errors (passes·n, n_out), seconds spent in the updates; for a learner that
+    streams, :attr:`~interrobot.learners.base.Ability.LEARN_STREAM`, in its stream calls, which
+    make the predictions too). ``progress(k)`` is called after every k rows.
     """
+    if Ability.LEARN_STREAM in abilities_of(learner):
+        return _streamed(learner, X, Y, passes, progress)
     predict, update = _one_sample_calls(learner)
     n = len(X)
     err = np.full((passes * n, Y.shape[1]), np.nan)
@@ -311,10 +314,40 @@ def prequential(learner, X: np.ndarray, Y: np.ndarray, passes: int = 1, progress
             t0 = clock()
             update(x, y)
             spent += clock() - t0
-            if progress is not None and (k + 1) % 200 == 0:
-                progress(200)
+            if progress is not None and (k + 1) % PROGRESS_ROWS == 0:
+                progress(PROGRESS_ROWS)
     if progress is not None:
-        progress((passes * n) % 200)
+        progress((passes * n) % PROGRESS_ROWS)
+    return err, spent
+
+
+#: Rows between progress calls of :func:`prequential`, and per ``learn_stream`` call (a call
+#: converts the model's state there and back: for I-SSGPR O(m² n_out), 1 % of 1000 rows).
+PROGRESS_ROWS = 200
+STREAM_ROWS = 1000
+
+
+def _streamed(learner, X: np.ndarray, Y: np.ndarray, passes: int, progress):
+    """:func:`prequential` through the learner's ``learn_stream``, STREAM_ROWS rows a call; the
+    first row initialises the model, as ``update`` would."""
+    _, update = _one_sample_calls(learner)
+    rows = np.tile(np.arange(len(X)), passes)
+    err = np.full((len(rows), Y.shape[1]), np.nan)
+    clock = time.perf_counter
+    t0 = clock()
+    update(X[0], Y[0])
+    spent = clock() - t0
+    for a in range(1, len(rows), STREAM_ROWS):
+        idx = rows[a : a + STREAM_ROWS]
+        Xs, Ys = X[idx], Y[idx]
+        t0 = clock()
+        P = learner.learn_stream(Xs, Ys)
+        spent += clock() - t0
+        err[a : a + len(idx)] = (P - Ys) ** 2
+        if progress is not None:
+            progress(len(idx) + (a == 1))
+    if progress is not None and len(rows) == 1:
+        progress(1)
     return err, spent
 
 

@@ -2,7 +2,8 @@
 
 * Numba kernels for an upper-triangular Cholesky factor R of a symmetric positive-definite A =
   RᵀR, stored row-major so every inner loop runs over a contiguous row: the rank-one update
-  A ← A + xxᵀ and the two triangular solves. They work on the leading ``m × m`` block in place and
+  A ← A + xxᵀ (also in QR least-squares form, carrying the right-hand sides) and the two
+  triangular solves. They work on the leading ``m × m`` block in place and
   allocate nothing. The inner loops run over 1-D row slices, which LLVM vectorises; indexed
   as R[k, j] the same loops stayed scalar (3x slower at m = 400).
 * Input/output checks in scikit-learn's words, raised as this package's errors.
@@ -61,6 +62,40 @@ def chol_update(R, x, m, g):  # pragma: no cover - compiled
             xj = xs[j]
             row[j] = c * rkj + s * xj
             xs[j] = c * xj - s * rkj
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def qr_rls_update(R, x, m, Z, yb):  # pragma: no cover - compiled
+    """One sample of least squares in QR form: [R Z; xᵀ ybᵀ] ← G [R Z; xᵀ ybᵀ] by the m
+    Givens rotations that zero x (R[:m, :m] as :func:`chol_update` leaves it; x[:m]
+    overwritten). With Z = R w (w the least-squares weights, (m, n_out)) and yb = y on entry,
+    Z = R'w' for the weights w' after the sample and yb = γ (y − xᵀw) on return: the a-priori
+    error times γ = ∏ cos (returned), 1/γ² = 1 + xᵀA⁻¹x. One pass over R and no solve (the
+    weights' update needs A'⁻¹x, a second pass, only where w itself is kept)."""
+    n_out = Z.shape[1]
+    gamma = 1.0
+    for k in range(m):
+        rkk = R[k, k]
+        xk = x[k]
+        r = math.sqrt(rkk * rkk + xk * xk)
+        c = rkk / r
+        s = xk / r
+        R[k, k] = r
+        gamma *= c
+        row = R[k, k + 1 : m]
+        xs = x[k + 1 : m]
+        for j in range(m - k - 1):
+            rkj = row[j]
+            xj = xs[j]
+            row[j] = c * rkj + s * xj
+            xs[j] = c * xj - s * rkj
+        zk = Z[k]
+        for o in range(n_out):
+            zo = zk[o]
+            yo = yb[o]
+            zk[o] = c * zo + s * yo
+            yb[o] = c * yo - s * zo
+    return gamma
 
 
 @njit(cache=True, nogil=True, fastmath=True)

@@ -47,6 +47,9 @@ class Ability(StrEnum):
     UPDATE_ONE = "update_one"
     #: ``update_predict_one(x, y, x_next) -> (n_out,)``: learn one sample, predict the next.
     UPDATE_PREDICT_ONE = "update_predict_one"
+    #: ``learn_stream(X, Y) -> (n, n_out)``: predict each row, then learn it (fitted models);
+    #: what ``predict_one`` then ``update_one`` per row would give, faster.
+    LEARN_STREAM = "learn_stream"
     #: ``save(path)`` and a classmethod ``load(path)`` in the learner's own file format.
     SAVE = "save"
     #: ``discount(factor)``: scale the accumulated statistics (a prior's strength).

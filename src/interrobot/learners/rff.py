@@ -137,6 +137,44 @@ def _update(
     return 0
 
 
+@njit(cache=True, nogil=True)
+def _stream(
+    X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, phi,
+    yb, P,
+):  # pragma: no cover - compiled
+    """Rows in order, each predicted a priori into P, then learned, with Z = R w on entry and
+    exit (QR least squares, :func:`_gp.qr_rls_update`: the prediction comes out of the update's
+    rotations, y − (a-priori error)). The same as :func:`_predict` then :func:`_update` per row,
+    in one pass over R per row instead of two. Returns the number of rows learned: fewer than
+    len(X) when that row is non-finite or beyond xlim, ylim (it and the rest untouched)."""
+    m, n_out = Z.shape
+    lam = sqrt_lam * sqrt_lam
+    keep = n_eff[0] >= 0.0
+    for t in range(X.shape[0]):
+        x = X[t]
+        y = Y[t]
+        if not (_gp.all_within(x, xlim) and _gp.all_near(y, y_mean, ylim)):
+            return t
+        _features(x, inv_norm, omega, scale, phi)
+        if sqrt_lam != 1.0:
+            for i in range(m):
+                for j in range(i, m):
+                    R[i, j] *= sqrt_lam
+                for o in range(n_out):
+                    Z[i, o] *= sqrt_lam
+        for o in range(n_out):
+            yb[o] = (y[o] - y_mean[o]) / y_scale[o]
+            P[t, o] = yb[o]
+            if keep:
+                y_sq[o] = lam * y_sq[o] + yb[o] * yb[o]
+        if keep:
+            n_eff[0] = lam * n_eff[0] + 1.0
+        gamma = _gp.qr_rls_update(R, phi, m, Z, yb)
+        for o in range(n_out):
+            P[t, o] = y_mean[o] + y_scale[o] * (P[t, o] - yb[o] / gamma)
+    return X.shape[0]
+
+
 class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     """Incremental sparse spectrum GP regression (Gijsberts & Metta 2013), trained online.
 
@@ -182,7 +220,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
     _file_format, _file_version = FILE_FORMAT, FILE_VERSION
     _file_versions_read = (1, 2)
     abilities = frozenset(
-        {Ability.PREDICT_ONE, Ability.UPDATE_ONE, Ability.SAVE, Ability.PREDICTIVE_STD}
+        {Ability.PREDICT_ONE, Ability.UPDATE_ONE, Ability.LEARN_STREAM, Ability.SAVE,
+         Ability.PREDICTIVE_STD}
     )
     _parameter_constraints: dict = {
         "n_features": [Interval(Integral, 1, None, closed="left")],
@@ -284,6 +323,29 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
                 f"({self.n_outputs_},); got {x.shape} and {y.shape}"
             )
         self._update_checked(x, y)
+
+    def learn_stream(self, X: Any, y: Any) -> np.ndarray:
+        """Predict each row of X, then learn it, in order: the predictions (n, n_outputs) before
+        each row was learned, as ``predict_one`` then ``update_one`` per row would give (to
+        rounding), at about half the cost per row (:func:`_stream`). The model must be fitted.
+        A bad row is refused as ``update_one`` refuses it, the rows before it learned."""
+        self._check_fitted()
+        X2 = np.ascontiguousarray(_gp.validate_x(self, X), dtype=np.float64)
+        Y2 = np.ascontiguousarray(np.asarray(y, dtype=np.float64).reshape(len(X2), -1))
+        if Y2.shape[1] != self.n_outputs_:
+            raise InvalidInputError(
+                f"y has {Y2.shape[1]} outputs but the model was fitted with {self.n_outputs_}"
+            )
+        args = self._k_args
+        R, w = self.R_, self.w_
+        Z = R @ w  # R's lower triangle is zero (as variance_scale_ relies on too)
+        P = np.empty_like(Y2)
+        done = _stream(X2, Y2, *args[:8], R, Z, *args[10:], np.empty(self.n_outputs_), P)
+        w[:] = solve_triangular(R, Z, check_finite=False)
+        self.n_samples_seen_ += done
+        if done < len(X2):
+            _gp.refuse_sample(self, X2[done], Y2[done])
+        return P
 
     def _update_checked(self, x: np.ndarray, y: np.ndarray) -> None:
         if _update(x, y, *self._k_args, self._k_v, self._k_g, self._k_e):
@@ -544,13 +606,40 @@ def data_kernel(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
             "norm_in": norm_in, "norm_out": norm_out, "random_state": seed}  # fmt: skip
 
 
+#: Floating-point work a streamed row (predict, then learn) may cost on a recorded data set: the
+#: 1 ms of a 1 kHz control loop at 8 Gflop/s, 80 % of the 10 Gflop/s the streaming kernel
+#: sustained on the 2-core machine issue 25's goal is judged on (benchmarks/offline_bench.py).
+#: Declared, not measured at run time: the same data set gets the same D on every machine.
+DATA_ROW_FLOPS = 8e6
+
+
+def stream_flops(n_features: int, n_in: int, n_out: int) -> int:
+    """Floating-point work of one row through :meth:`ISSGPR.learn_stream` with D =
+    ``n_features`` frequencies (m = 2D features): 6 per rotated entry of R (m(m − 1)/2) and of
+    the outputs' columns (m · n_out), and the frequencies' projections (2 D n_in; the cosines and
+    sines, O(D), are left out)."""
+    m = 2 * n_features
+    return 3 * m * (m - 1) + 6 * m * n_out + 2 * n_features * n_in
+
+
+def data_n_features(n_in: int, n_out: int, budget: float = DATA_ROW_FLOPS) -> int:
+    """I-SSGPR's number of frequencies on a recorded data set: the most, in steps of 100 (at
+    least 100), whose streamed row fits ``budget`` (:func:`stream_flops`). More frequencies
+    approximate the kernel better at a cost growing as D², so the compute budget, not the data,
+    bounds them: 800 at 21 inputs and 7 outputs."""
+    d = 100
+    while stream_flops(d + 100, n_in, n_out) <= budget:
+        d += 100
+    return d
+
+
 def issgpr_data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     """I-SSGPR's settings for a recorded data set (``interrobot offline``): :func:`data_kernel`,
-    the frequencies drawn with ``seed``, and D as for every robot (:func:`issgpr_settings`);
+    the frequencies drawn with ``seed``, and D by the compute budget (:func:`data_n_features`);
     the stream is learned from its first sample. (The sparse spectrum model's own likelihood,
     which a first batch is fitted by, collapsed on real SARCOS from ℓ = 1 at 21 inputs: σn² at
     its bound 1 and test nMSE 2.4, against 0.011 with the exact GP's kernel; docs/offline.md.)"""
-    return {**issgpr_settings(None), **data_kernel(X, Y, seed, hyper)}
+    return {"n_features": data_n_features(X.shape[1], Y.shape[1]), **data_kernel(X, Y, seed, hyper)}
 
 
 #: Registry key ``rff`` keeps working: it is I-SSGPR with the defaults above.
