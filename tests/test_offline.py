@@ -302,3 +302,49 @@ def test_lgp_rule_chooses_w_gen_by_validation():
         P = LocalGPR(w_gen=w, **kernel).fit(X[:240], Y[:240]).predict(X[240:])
         scores.append(float(nmse(Y[240:], P).mean()))
     assert settings["w_gen"] == DATA_W_GEN[int(np.argmin(np.round(scores, 12)))]
+
+
+def test_validation_ladder_stops_at_the_first_step_that_scores_worse():
+    X, Y = _rows(200, seed=3)
+    fitted = []
+
+    def make(a):
+        fitted.append(a)
+        return Ridge(alpha=a)
+
+    def score(a):
+        P = Ridge(alpha=a).fit(X[:160], Y[:160]).predict(X[160:])
+        return float(np.mean(np.mean((Y[160:] - P) ** 2, axis=0) / Y[160:].var(axis=0)))
+
+    steps = (1e4, 1e3, 1e2, 1e-3, 1e5, 1e-6)  # better, better, ..., then worse at 1e5
+    scores = [score(a) for a in steps]
+    stop = next(i for i in range(1, len(steps)) if scores[i] > scores[i - 1])
+    got = pick_by_validation(steps, make, X, Y, ladder=True, return_score=True)
+    assert fitted == list(steps[: stop + 1])  # nothing beyond the first worse step is fitted
+    best = int(np.argmin(scores[: stop + 1]))
+    assert got[0] == steps[best] and got[1] == pytest.approx(scores[best], rel=1e-9)
+
+
+def test_lwpr_rule_chooses_init_d_along_round_and_kernel_shaped_ladders():
+    from interrobot.learners.lwpr import DATA_INIT_D, data_settings
+    from interrobot.learners.rff import data_kernel
+
+    X, Y = _rows(300, seed=5)
+    X = X * [1.0, 5.0, 0.2]  # inputs of different spread: the standardised ones are the same
+    settings = data_settings(X, Y, seed=0)
+    ell = np.asarray(data_kernel(X, Y, 0)["length_scale"])
+    shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
+    base = {k: settings[k] for k in ("init_alpha", "norm_in", "norm_out")}
+    np.testing.assert_allclose(base["norm_in"], X.std(axis=0))
+    picks = []
+    for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
+        scores = []
+        for c in ladder:  # a plain ladder: in order, until a step validates worse
+            P = LWPR(init_D=c, **base).fit(X[:240], Y[:240]).predict(X[240:])
+            scores.append(float(nmse(Y[240:], P).mean()))
+            if len(scores) > 1 and scores[-1] > scores[-2]:
+                break
+        picks.append((min(scores), ladder[int(np.argmin(scores))]))
+    want = picks[1][1] if picks[1][0] < picks[0][0] else picks[0][1]
+    np.testing.assert_allclose(settings["init_D"], want, rtol=1e-12)
+    assert settings["init_alpha"] == 0.01

@@ -9,7 +9,13 @@ import pytest
 
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _gp
-from interrobot.learners.rff import ISSGPR, RFFRegressor
+from interrobot.learners.rff import (
+    DATA_ROW_FLOPS,
+    ISSGPR,
+    RFFRegressor,
+    data_n_features,
+    stream_flops,
+)
 
 
 def _data(n=300, seed=1):
@@ -105,6 +111,18 @@ def test_learn_stream_refuses_a_bad_row_and_keeps_the_rows_before():
         model.learn_stream(bad, y[10:])
     assert model.n_samples_seen_ == 30
     np.testing.assert_array_equal(model.predict(X[:5]), ref.predict(X[:5]))
+
+
+def test_data_set_frequencies_are_the_most_within_the_compute_budget():
+    """D in steps of 100 whose streamed row fits the budget, the next step beyond it; the work
+    counted as the kernel does it (6 flops per rotated entry of R and of the outputs' columns)."""
+    m = 2 * 300
+    assert stream_flops(300, 21, 7) == 6 * (m * (m - 1) // 2) + 6 * m * 7 + 2 * 300 * 21
+    for n_in, n_out in ((21, 7), (7, 1), (50, 40)):
+        d = data_n_features(n_in, n_out)
+        assert d % 100 == 0
+        assert stream_flops(d, n_in, n_out) <= DATA_ROW_FLOPS < stream_flops(d + 100, n_in, n_out)
+    assert data_n_features(21, 7, budget=1e3) == 100  # never fewer than 100
 
 
 def test_cholesky_update_and_its_solves_on_the_leading_block():

@@ -33,6 +33,7 @@ from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotF
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
 from interrobot.learners.base import Ability, data_scales, norm_in_for, pick_by_validation
+from interrobot.learners.rff import data_kernel
 from interrobot.robots import load_robot
 from interrobot.robots.autosetup import friction_share, star_trajectories
 from interrobot.storage import json_types, save_npz_atomic
@@ -973,23 +974,34 @@ def automatic_settings(n_dof: int, friction_share: float = 0.0) -> tuple[dict, s
     return {"init_D": init_D, "init_alpha": 0.01}, why
 
 
-#: init_D candidates of the data-set rule (:func:`data_settings`), in units of the training
-#: set's standard deviations: a new RF's reach √(2 ln 10 / init_D) from 3 to 1 standard deviation.
-DATA_INIT_D = (0.5, 1.0, 2.0, 4.0)
+#: init_D steps of the data-set rule (:func:`data_settings`), in units of the training set's
+#: standard deviations, ever narrower: a new RF's reach √(2 ln 10 / init_D) from 4.3 to 1.1.
+DATA_INIT_D = (0.25, 0.5, 1.0, 2.0, 4.0)
 
 
 def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     """LWPR's settings for a recorded data set (``interrobot offline``; docs/offline.md).
 
-    Inputs and outputs are scaled by their training-set standard deviations; init_D is the
-    candidate of :data:`DATA_INIT_D` chosen by :func:`~interrobot.learners.base.pick_by_validation`
-    (one pass over the fit rows; a tie goes to the wider fields: fewer RFs, faster). init_alpha
-    is the automatic setting's 0.01. Deterministic: ``seed`` is unused (LWPR draws nothing at
-    random).
+    Inputs and outputs are scaled by their training-set standard deviations. init_D is chosen
+    by :func:`~interrobot.learners.base.pick_by_validation` along two ladders of
+    :data:`DATA_INIT_D` (one pass over the fit rows; each ladder stops at its first step that
+    validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
+    learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales ℓᵢ
+    on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as wide as
+    round ones on average, wider along the inputs the torques vary slowly with. The better of
+    the two ladders' choices wins (a tie: the round one). init_alpha is the automatic setting's
+    0.01.
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
-    best = pick_by_validation(DATA_INIT_D, lambda d: LWPR(init_D=d, **base), X, Y, hyper)
+    ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
+    shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
+    choices = [
+        pick_by_validation(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper, ladder=True,
+                           return_score=True)  # fmt: skip
+        for steps in (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
+    ]
+    best = min(choices, key=lambda c: c[1])[0]
     return {"init_D": best, **base}
 
 
