@@ -378,6 +378,8 @@ def warm_up(learner, X: np.ndarray, Y: np.ndarray) -> None:
     predict, update = _one_sample_calls(copy)
     update(X[4], Y[4])
     predict(X[5])
+    if Ability.LEARN_STREAM in abilities_of(copy):
+        copy.learn_stream(X[5:7], Y[5:7])
 
 
 def _model_description(learner) -> dict:

@@ -41,27 +41,36 @@ NOISE_VAR_BOUNDS = (1e-6, 1.0)
 
 
 @njit(cache=True, nogil=True, fastmath=True)
+def _zero_with(R, x, k):  # pragma: no cover - compiled
+    """The Givens rotation (c, s) that zeroes x[k] against R[k, k], which it sets to the norm."""
+    rkk = R[k, k]
+    xk = x[k]
+    r = math.sqrt(rkk * rkk + xk * xk)
+    R[k, k] = r
+    return rkk / r, xk / r
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def _rotate(a, b, c, s):  # pragma: no cover - compiled
+    """(a, b) ← (c a + s b, c b − s a), element-wise over two equal-length 1-D slices."""
+    for j in range(a.shape[0]):
+        aj = a[j]
+        bj = b[j]
+        a[j] = c * aj + s * bj
+        b[j] = c * bj - s * aj
+
+
+@njit(cache=True, nogil=True, fastmath=True)
 def chol_update(R, x, m, g):  # pragma: no cover - compiled
     """R[:m, :m] ← the upper Cholesky factor R' of RᵀR + xxᵀ, by m Givens rotations of
     [R; xᵀ] (x[:m] is overwritten). g[:m] ← R'⁻ᵀx, read off the rotations in O(m): with
     G [R; xᵀ] = [R'; 0], x = R'ᵀ G[:m, m], and G's last column is g_k = s_k ∏_{j<k} c_j."""
     prod = 1.0
     for k in range(m):
-        rkk = R[k, k]
-        xk = x[k]
-        r = math.sqrt(rkk * rkk + xk * xk)
-        c = rkk / r
-        s = xk / r
-        R[k, k] = r
+        c, s = _zero_with(R, x, k)
         g[k] = s * prod
         prod *= c
-        row = R[k, k + 1 : m]
-        xs = x[k + 1 : m]
-        for j in range(m - k - 1):
-            rkj = row[j]
-            xj = xs[j]
-            row[j] = c * rkj + s * xj
-            xs[j] = c * xj - s * rkj
+        _rotate(R[k, k + 1 : m], x[k + 1 : m], c, s)
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -72,29 +81,12 @@ def qr_rls_update(R, x, m, Z, yb):  # pragma: no cover - compiled
     Z = R'w' for the weights w' after the sample and yb = γ (y − xᵀw) on return: the a-priori
     error times γ = ∏ cos (returned), 1/γ² = 1 + xᵀA⁻¹x. One pass over R and no solve (the
     weights' update needs A'⁻¹x, a second pass, only where w itself is kept)."""
-    n_out = Z.shape[1]
     gamma = 1.0
     for k in range(m):
-        rkk = R[k, k]
-        xk = x[k]
-        r = math.sqrt(rkk * rkk + xk * xk)
-        c = rkk / r
-        s = xk / r
-        R[k, k] = r
+        c, s = _zero_with(R, x, k)
         gamma *= c
-        row = R[k, k + 1 : m]
-        xs = x[k + 1 : m]
-        for j in range(m - k - 1):
-            rkj = row[j]
-            xj = xs[j]
-            row[j] = c * rkj + s * xj
-            xs[j] = c * xj - s * rkj
-        zk = Z[k]
-        for o in range(n_out):
-            zo = zk[o]
-            yo = yb[o]
-            zk[o] = c * zo + s * yo
-            yb[o] = c * yo - s * zo
+        _rotate(R[k, k + 1 : m], x[k + 1 : m], c, s)
+        _rotate(Z[k], yb, c, s)
     return gamma
 
 

@@ -328,7 +328,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         """Predict each row of X, then learn it, in order: the predictions (n, n_outputs) before
         each row was learned, as ``predict_one`` then ``update_one`` per row would give (to
         rounding), at about half the cost per row (:func:`_stream`). The model must be fitted.
-        A bad row is refused as ``update_one`` refuses it, the rows before it learned."""
+        A row beyond the model's range or with a non-finite y is refused as ``update_one``
+        refuses it, the rows before it learned; an X with NaN or inf is refused before any row."""
         self._check_fitted()
         X2 = np.ascontiguousarray(_gp.validate_x(self, X), dtype=np.float64)
         Y2 = np.ascontiguousarray(np.asarray(y, dtype=np.float64).reshape(len(X2), -1))
