@@ -139,14 +139,42 @@ def _update(
 
 @njit(cache=True, nogil=True)
 def _stream(
+    X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi,
+    Z, v, yb, P,
+):  # pragma: no cover - compiled
+    """Rows in order, each predicted a priori into P, then learned: the same as :func:`_predict`
+    then :func:`_update` per row, in one pass over R per row instead of two. The rows are
+    learned in QR least-squares form on Z = R w (:func:`_gp.qr_rls_update`: the prediction comes
+    out of the update's rotations as y − the a-priori error); w = R⁻¹Z at the end. One kernel
+    call, so an interrupt finds the model as it was before or after. Returns the number of rows
+    learned: fewer than len(X) when that row is non-finite or beyond xlim, ylim (it and the rest
+    untouched). Z (m, n_out), v (m,), yb (n_out,) are scratch."""
+    m, n_out = w.shape
+    for i in range(m):  # Z = R w, R upper triangular
+        for o in range(n_out):
+            Z[i, o] = 0.0
+        for j in range(i, m):
+            for o in range(n_out):
+                Z[i, o] += R[i, j] * w[j, o]
+    done = _stream_rows(
+        X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff,
+        phi, yb, P,
+    )
+    for o in range(n_out):  # w = R⁻¹Z
+        for i in range(m):
+            v[i] = Z[i, o]
+        _gp.solve_r(R, v, m)
+        for i in range(m):
+            w[i, o] = v[i]
+    return done
+
+
+@njit(cache=True, nogil=True)
+def _stream_rows(
     X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, phi,
     yb, P,
 ):  # pragma: no cover - compiled
-    """Rows in order, each predicted a priori into P, then learned, with Z = R w on entry and
-    exit (QR least squares, :func:`_gp.qr_rls_update`: the prediction comes out of the update's
-    rotations, y − (a-priori error)). The same as :func:`_predict` then :func:`_update` per row,
-    in one pass over R per row instead of two. Returns the number of rows learned: fewer than
-    len(X) when that row is non-finite or beyond xlim, ylim (it and the rest untouched)."""
+    """:func:`_stream`'s rows, on Z."""
     m, n_out = Z.shape
     lam = sqrt_lam * sqrt_lam
     keep = n_eff[0] >= 0.0
@@ -337,12 +365,10 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             raise InvalidInputError(
                 f"y has {Y2.shape[1]} outputs but the model was fitted with {self.n_outputs_}"
             )
-        args = self._k_args
-        R, w = self.R_, self.w_
-        Z = R @ w  # R's lower triangle is zero (as variance_scale_ relies on too)
+        m, n_out = self.w_.shape
         P = np.empty_like(Y2)
-        done = _stream(X2, Y2, *args[:8], R, Z, *args[10:], np.empty(self.n_outputs_), P)
-        w[:] = solve_triangular(R, Z, check_finite=False)
+        done = _stream(X2, Y2, *self._k_args, np.empty((m, n_out)), np.empty(m),
+                       np.empty(n_out), P)  # fmt: skip
         self.n_samples_seen_ += done
         if done < len(X2):
             _gp.refuse_sample(self, X2[done], Y2[done])
