@@ -252,6 +252,12 @@ def test_cli_end_to_end_and_rerun_reuses(tmp_path, capsys):
     before = (out / "learners" / "lwpr.json").read_text()
     assert main(args) == 0  # the finished learners are reused, not recomputed
     assert (out / "learners" / "lwpr.json").read_text() == before
+    assert results["code"] == offline.code_fingerprint()
+    kept = json.loads(before)  # as if made by another version of the learners: recomputed
+    kept["key"]["code"], kept["result"]["nmse_mean"] = "0" * 16, -1.0
+    (out / "learners" / "lwpr.json").write_text(json.dumps(kept))
+    assert main(args) == 0
+    assert json.loads((out / "results.json").read_text())["learners"]["lwpr"]["nmse_mean"] > 0
 
 
 def test_cli_bad_input_is_one_line(tmp_path, capsys):

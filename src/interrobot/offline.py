@@ -512,6 +512,21 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]+", "_", name)
 
 
+def code_fingerprint() -> str:
+    """What a kept result was computed by: the first 16 hex digits of the SHA-256 of the
+    learners package's and this module's source, so a result made before a rule or a learner
+    changed is not reused."""
+    root = os.path.dirname(os.path.abspath(__file__))
+    learners = os.path.join(root, "learners")
+    files = [os.path.join(root, "offline.py")]
+    files += sorted(os.path.join(learners, f) for f in os.listdir(learners) if f.endswith(".py"))
+    h = hashlib.sha256()
+    for path in files:
+        with open(path, "rb") as f:
+            h.update(os.path.basename(path).encode() + b"\0" + f.read())
+    return h.hexdigest()[:16]
+
+
 def evaluate(
     data: Dataset,
     learners: Sequence[str],
@@ -524,8 +539,8 @@ def evaluate(
 ) -> dict:
     """Run the learners and the baselines on ``data`` and write ``out``/results.json,
     results.csv and prequential.png; each finished learner is also kept in
-    ``out``/learners/NAME.json, and reused by a later call with the same data, seed and passes.
-    Returns the results (as results.json holds them)."""
+    ``out``/learners/NAME.json, and reused by a later call with the same data, seed, passes
+    and code (:func:`code_fingerprint`). Returns the results (as results.json holds them)."""
     names = [canonical_learner(n) for n in learners]
     for name in names:
         if LEARNERS.get(name).data_settings is None:
@@ -539,7 +554,7 @@ def evaluate(
         raise InvalidParameterError(f"unknown baseline(s) {unknown}; valid: {', '.join(BASELINES)}")
     out = os.fspath(out)
     os.makedirs(os.path.join(out, "learners"), exist_ok=True)
-    head = {"data": data.describe(), "seed": seed, "passes": passes}
+    head = {"data": data.describe(), "seed": seed, "passes": passes, "code": code_fingerprint()}
     results: dict[str, dict] = {}
     for name in [*names, *baselines]:
         path = os.path.join(out, "learners", _safe(name) + ".json")
