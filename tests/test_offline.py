@@ -354,3 +354,19 @@ def test_lwpr_rule_chooses_init_d_along_round_and_kernel_shaped_ladders():
     want = picks[1][1] if picks[1][0] < picks[0][0] else picks[0][1]
     np.testing.assert_allclose(settings["init_D"], want, rtol=1e-12)
     assert settings["init_alpha"] == 0.01
+
+
+def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch, tmp_path):
+    import hashlib
+
+    import interrobot
+
+    here = offline.code_fingerprint()
+    assert len(here) == 16 and here == offline.code_fingerprint()
+
+    def unreadable(path):
+        raise PermissionError(13, "Permission denied", path)
+
+    monkeypatch.setattr(offline.os, "listdir", unreadable)
+    want = hashlib.sha256(f"interrobot {interrobot.__version__}".encode()).hexdigest()[:16]
+    assert offline.code_fingerprint() == want != here

@@ -33,6 +33,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.linear_model import RidgeCV
 from tqdm import tqdm
 
+from interrobot import __version__
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import LEARNERS
 from interrobot.learners.base import (
@@ -518,12 +519,15 @@ def code_fingerprint() -> str:
     changed is not reused."""
     root = os.path.dirname(os.path.abspath(__file__))
     learners = os.path.join(root, "learners")
-    files = [os.path.join(root, "offline.py")]
-    files += sorted(os.path.join(learners, f) for f in os.listdir(learners) if f.endswith(".py"))
     h = hashlib.sha256()
-    for path in files:
-        with open(path, "rb") as f:
-            h.update(os.path.basename(path).encode() + b"\0" + f.read())
+    try:
+        names = sorted(f for f in os.listdir(learners) if f.endswith(".py"))
+        files = [os.path.join(root, "offline.py"), *(os.path.join(learners, f) for f in names)]
+        for path in files:
+            with open(path, "rb") as f:
+                h.update(os.path.basename(path).encode() + b"\0" + f.read())
+    except OSError:  # an installation without readable sources: its version names the code
+        h.update(f"interrobot {__version__}".encode())
     return h.hexdigest()[:16]
 
 
