@@ -356,7 +356,7 @@ def test_lwpr_rule_chooses_init_d_along_round_and_kernel_shaped_ladders():
     assert settings["init_alpha"] == 0.01
 
 
-def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch, tmp_path):
+def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch):
     import hashlib
 
     import interrobot
