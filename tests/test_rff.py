@@ -304,3 +304,20 @@ def test_default_issgpr_of_a_card_scales_by_its_torque_limits():
     traj = star_trajectory(load_robot(card), card, "1")
     learner = make_learner(card, traj, "rff")
     np.testing.assert_array_equal(learner.norm_out, load_robot(card).torque_limits)
+
+
+def test_data_kernel_is_fitted_once_per_data_set_and_seed(monkeypatch):
+    from interrobot.learners import rff
+
+    X, y = _data(120)
+    calls = []
+    fit = _gp.ml_hyperparameters
+    monkeypatch.setattr(rff, "_DATA_KERNELS", {})
+    monkeypatch.setattr(_gp, "ml_hyperparameters", lambda *a: calls.append(a[6]) or fit(*a))
+    first = rff.data_kernel(X, y, seed=0)
+    first["length_scale"][:] = -1.0  # a caller's edit does not reach the kept kernel
+    again = rff.data_kernel(X, y, seed=0)
+    assert calls == [0] and np.all(again["length_scale"] > 0)
+    rff.data_kernel(X, y, seed=1)
+    rff.data_kernel(X[:-1], y[:-1], seed=1)  # other rows: fitted anew
+    assert calls == [0, 1, 1]

@@ -43,6 +43,7 @@ Example:
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from typing import Any
@@ -625,12 +626,23 @@ def data_kernel(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     data set has one, else from the training rows; frozen (``optimize=False``)."""
     norm_in, norm_out = data_scales(X, Y)
     Xh, Yh = (X, Y) if hyper is None else hyper
-    ell, sf2, sn2 = _gp.ml_hyperparameters(
-        Xh / norm_in, Yh / norm_out, np.ones(X.shape[1]), 1.0, 1e-2, DATA_KERNEL_ROWS, seed,
-        _gp.LENGTH_SCALE_BOUNDS[0],
-    )
-    return {"length_scale": ell, "signal_var": sf2, "noise_var": sn2, "optimize": False,
+    h = hashlib.sha256()
+    for a in (X, Y, Xh, Yh):
+        h.update(repr(a.shape).encode() + np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    key = (h.hexdigest(), int(seed))
+    if key not in _DATA_KERNELS:  # the three GP-kernel rules of one data set fit it once
+        _DATA_KERNELS.clear()
+        _DATA_KERNELS[key] = _gp.ml_hyperparameters(
+            Xh / norm_in, Yh / norm_out, np.ones(X.shape[1]), 1.0, 1e-2, DATA_KERNEL_ROWS, seed,
+            _gp.LENGTH_SCALE_BOUNDS[0],
+        )
+    ell, sf2, sn2 = _DATA_KERNELS[key]
+    return {"length_scale": ell.copy(), "signal_var": sf2, "noise_var": sn2, "optimize": False,
             "norm_in": norm_in, "norm_out": norm_out, "random_state": seed}  # fmt: skip
+
+
+#: The last data set's kernel (:func:`data_kernel`), by the data's SHA-256 and the seed.
+_DATA_KERNELS: dict = {}
 
 
 #: Floating-point work a streamed row (predict, then learn) may cost on a recorded data set: the
