@@ -16,7 +16,7 @@ from interrobot import offline
 from interrobot.cli import main
 from interrobot.exceptions import InvalidInputError, InvalidParameterError
 from interrobot.learners import LWPR
-from interrobot.learners.base import nmse, pick_by_validation
+from interrobot.learners.base import nmse, pick_by_validation, validation_scores
 from interrobot.learners.rff import ISSGPR
 from interrobot.offline import fit_exact_gp, parse_columns, prequential, read_dataset
 
@@ -325,35 +325,58 @@ def test_validation_ladder_stops_at_the_first_step_that_scores_worse():
     steps = (1e4, 1e3, 1e2, 1e-3, 1e5, 1e-6)  # better, better, ..., then worse at 1e5
     scores = [score(a) for a in steps]
     stop = next(i for i in range(1, len(steps)) if scores[i] > scores[i - 1])
-    got = pick_by_validation(steps, make, X, Y, ladder=True, return_score=True)
+    got = validation_scores(steps, make, X, Y, ladder=True, measure=lambda m, Xv: len(Xv))
     assert fitted == list(steps[: stop + 1])  # nothing beyond the first worse step is fitted
-    best = int(np.argmin(scores[: stop + 1]))
-    assert got[0] == steps[best] and got[1] == pytest.approx(scores[best], rel=1e-9)
+    assert [c for c, _, _ in got] == list(steps[: stop + 1])
+    np.testing.assert_allclose([s for _, s, _ in got], scores[: stop + 1], rtol=1e-9)
+    assert {n for _, _, n in got} == {40}  # measured on the 40 validation rows
 
 
-def test_lwpr_rule_chooses_init_d_along_round_and_kernel_shaped_ladders():
-    from interrobot.learners.lwpr import DATA_INIT_D, data_settings
+def test_active_fields_counts_what_a_plain_loop_counts():
+    from interrobot.learners import _lwpr_kernels as K
+    from interrobot.learners.lwpr import active_fields
+
+    X, Y = _rows(300, seed=2)
+    for kernel in ("gaussian", "bisquare"):
+        model = LWPR(init_D=4.0, init_alpha=0.01, kernel=kernel, norm_in=X.std(axis=0)).fit(X, Y)
+        rows, code = X[::3], 0 if kernel == "gaussian" else 1
+        want = 0
+        for o in range(model.n_outputs_):
+            for rf in model.receptive_fields(o):
+                for x in rows / X.std(axis=0):
+                    d = x - rf["c"]
+                    want += K._kernel_w(float(d @ rf["D"] @ d), code) > K.W_ACTIVE
+        assert active_fields(model, rows, rows=len(rows)) == pytest.approx(want / len(rows))
+        assert 0 < want / len(rows) < sum(model.n_receptive_fields_)
+
+
+def test_lwpr_rule_chooses_init_d_along_two_ladders_within_the_activity_bound(monkeypatch):
+    from interrobot.learners import lwpr as lwpr_module
+    from interrobot.learners.lwpr import DATA_INIT_D, active_fields, data_settings
     from interrobot.learners.rff import data_kernel
 
     X, Y = _rows(300, seed=5)
     X = X * [1.0, 5.0, 0.2]  # inputs of different spread: the standardised ones are the same
-    settings = data_settings(X, Y, seed=0)
     ell = np.asarray(data_kernel(X, Y, 0)["length_scale"])
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
-    base = {k: settings[k] for k in ("init_alpha", "norm_in", "norm_out")}
-    np.testing.assert_allclose(base["norm_in"], X.std(axis=0))
-    picks = []
+    base = dict(init_alpha=0.01, norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
+    fitted = []
     for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
         scores = []
         for c in ladder:  # a plain ladder: in order, until a step validates worse
-            P = LWPR(init_D=c, **base).fit(X[:240], Y[:240]).predict(X[240:])
-            scores.append(float(nmse(Y[240:], P).mean()))
+            model = LWPR(init_D=c, **base).fit(X[:240], Y[:240])
+            scores.append(float(nmse(Y[240:], model.predict(X[240:])).mean()))
+            fitted.append((c, scores[-1], active_fields(model, X[240:])))
             if len(scores) > 1 and scores[-1] > scores[-2]:
                 break
-        picks.append((min(scores), ladder[int(np.argmin(scores))]))
-    want = picks[1][1] if picks[1][0] < picks[0][0] else picks[0][1]
-    np.testing.assert_allclose(settings["init_D"], want, rtol=1e-12)
-    assert settings["init_alpha"] == 0.01
+    for bound in (1e9, sorted(a for *_, a in fitted)[1], -1.0):  # all, some, none within
+        monkeypatch.setattr(lwpr_module, "DATA_MAX_ACTIVE", bound)
+        within = [f for f in fitted if f[2] <= bound]
+        want = min(within, key=lambda f: f[1]) if within else min(fitted, key=lambda f: f[2])
+        settings = data_settings(X, Y, seed=0)
+        np.testing.assert_allclose(settings["init_D"], want[0], rtol=1e-12)
+        assert settings["init_alpha"] == 0.01
+        np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
 
 
 def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch):

@@ -257,28 +257,36 @@ def data_scales(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 VALIDATION_SHARE = 0.2
 
 
-def pick_by_validation(candidates, make, X, Y, hyper=None, ladder=False, return_score=False):
-    """A data-set rule's choice: the candidate whose model ``make(candidate)``, fitted to the
-    training rows before the last :data:`VALIDATION_SHARE`, has the lowest mean nMSE on those
-    last rows (recorded order: what is scored comes after what was learned, as a test set's
-    rows do); on the hyper-parameter split ``hyper`` = (X, Y) instead, after fitting all
-    training rows, when the data set has one. A tie (to 12 digits) goes to the earliest
-    candidate: list the cheaper ones first. ``ladder``: the candidates are steps along one
-    setting (e.g. ever narrower fields), scored in order until one scores worse than the step
-    before; the steps after it, which cost more, are not fitted. ``return_score``: (choice,
-    its validation nMSE)."""
+def validation_scores(candidates, make, X, Y, hyper=None, ladder=False, measure=None):
+    """Each candidate's model ``make(candidate)``, fitted to the training rows before the last
+    :data:`VALIDATION_SHARE`, scored by its mean nMSE on those last rows (recorded order: what is
+    scored comes after what was learned, as a test set's rows do); on the hyper-parameter split
+    ``hyper`` = (X, Y) instead, after fitting all training rows, when the data set has one.
+    Scores are rounded to 12 digits (so ties are ties). ``ladder``: the candidates are steps
+    along one setting (e.g. ever narrower fields), scored in order until one scores worse than
+    the step before; the steps after it, which cost more, are not fitted. ``measure(model,
+    X_scored)``: a third entry per candidate, e.g. its cost. Returns [(candidate, score[,
+    measured]), ...] in order."""
     if hyper is None:
         cut = int(round(len(X) * (1.0 - VALIDATION_SHARE)))
         (Xf, Yf), (Xv, Yv) = (X[:cut], Y[:cut]), (X[cut:], Y[cut:])
     else:
         (Xf, Yf), (Xv, Yv) = (X, Y), hyper
-    scores: list[float] = []
+    out: list[tuple] = []
     for c in candidates:
-        scores.append(round(float(nmse(Yv, make(c).fit(Xf, Yf).predict(Xv)).mean()), 12))
-        if ladder and len(scores) > 1 and scores[-1] > scores[-2]:
+        model = make(c).fit(Xf, Yf)
+        score = round(float(nmse(Yv, model.predict(Xv)).mean()), 12)
+        out.append((c, score) if measure is None else (c, score, measure(model, Xv)))
+        if ladder and len(out) > 1 and out[-1][1] > out[-2][1]:
             break
-    best = int(np.argmin(scores))
-    return (candidates[best], scores[best]) if return_score else candidates[best]
+    return out
+
+
+def pick_by_validation(candidates, make, X, Y, hyper=None):
+    """A data-set rule's choice: the candidate of lowest :func:`validation_scores` score; a tie
+    goes to the earliest candidate: list the cheaper ones first."""
+    scored = validation_scores(candidates, make, X, Y, hyper)
+    return scored[int(np.argmin([s for _, s in scored]))][0]
 
 
 def nmse(Y_true: np.ndarray, Y_pred: np.ndarray) -> np.ndarray:

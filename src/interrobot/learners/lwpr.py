@@ -32,7 +32,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from interrobot.exceptions import InvalidInputError, InvalidParameterError, NotFittedError
 from interrobot.learners import _lwpr_file as F
 from interrobot.learners import _lwpr_kernels as K
-from interrobot.learners.base import Ability, data_scales, norm_in_for, pick_by_validation
+from interrobot.learners.base import Ability, data_scales, norm_in_for, validation_scores
 from interrobot.learners.rff import data_kernel
 from interrobot.robots import load_robot
 from interrobot.robots.autosetup import friction_share, star_trajectories
@@ -975,34 +975,68 @@ def automatic_settings(n_dof: int, friction_share: float = 0.0) -> tuple[dict, s
 
 
 #: init_D steps of the data-set rule (:func:`data_settings`), in units of the training set's
-#: standard deviations, ever narrower: a new RF's reach √(2 ln 10 / init_D) from 4.3 to 1.1.
-DATA_INIT_D = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: standard deviations, ever narrower: a new RF's reach √(2 ln 10 / init_D) from 6.1 to 1.1.
+DATA_INIT_D = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
+
+#: Most receptive fields a recorded row may activate (w > 0.001, all outputs together) under the
+#: data-set rule. Every active field is updated, at 0.55-1.1 µs an update on the 2-core machine
+#: the speed goal is judged on (real SARCOS, SL Barrett, SL SARCOS: docs/offline.md), so 900
+#: keeps a row within the 1 ms of a 1 kHz loop. A count, not a timing: the same on every machine.
+DATA_MAX_ACTIVE = 900
+
+
+def active_fields(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
+    """Mean number of receptive fields, all outputs together, that at most ``rows`` evenly
+    spaced rows of X activate above the update's floor (w > 0.001): the fields a row updates."""
+    Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
+    total = 0.0
+    for o in range(model.n_outputs_):
+        rfs = model.receptive_fields(o)
+        if not rfs:
+            continue
+        dx = Xn[:, None, :] - np.array([rf["c"] for rf in rfs])[None]
+        D = np.array([np.asarray(rf["D"]) for rf in rfs])
+        q = np.einsum("rki,kij,rkj->rk", dx, D, dx) if D.ndim == 3 else (dx**2 * D).sum(-1)
+        total += float((_activation(q, model.kernel) > K.W_ACTIVE).sum(axis=1).mean())
+    return total
+
+
+def _activation(q: np.ndarray, kernel: str) -> np.ndarray:
+    """A field's weight at squared distance q, as the kernels' ``_kernel_w``: Gaussian, or
+    bisquare (1 − q/4)², zero beyond q = 4."""
+    if kernel == "gaussian":
+        return np.exp(-0.5 * q)
+    return np.where(q < 4.0, (1.0 - 0.25 * q) ** 2, 0.0)
 
 
 def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     """LWPR's settings for a recorded data set (``interrobot offline``; docs/offline.md).
 
     Inputs and outputs are scaled by their training-set standard deviations. init_D is chosen
-    by :func:`~interrobot.learners.base.pick_by_validation` along two ladders of
+    by :func:`~interrobot.learners.base.validation_scores` along two ladders of
     :data:`DATA_INIT_D` (one pass over the fit rows; each ladder stops at its first step that
     validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
     learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales ℓᵢ
     on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as wide as
-    round ones on average, wider along the inputs the torques vary slowly with. The better of
-    the two ladders' choices wins (a tie: the round one). init_alpha is the automatic setting's
-    0.01.
+    round ones on average, wider along the inputs the torques vary slowly with. Of the steps
+    fitted, those whose fields a validation row activates at most :data:`DATA_MAX_ACTIVE` of
+    (:func:`active_fields`) compete, and the best score wins (a tie: the earlier, round
+    first); when none is within the bound, the one activating the fewest. init_alpha is the
+    automatic setting's 0.01.
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
     ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
-    choices = [
-        pick_by_validation(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper, ladder=True,
-                           return_score=True)  # fmt: skip
+    scored = [
+        entry
         for steps in (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
+        for entry in validation_scores(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper,
+                                       ladder=True, measure=active_fields)  # fmt: skip
     ]
-    best = min(choices, key=lambda c: c[1])[0]
-    return {"init_D": best, **base}
+    within = [e for e in scored if e[2] <= DATA_MAX_ACTIVE]
+    best = min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
+    return {"init_D": best[0], **base}
 
 
 def lwpr_settings(spec) -> dict:
