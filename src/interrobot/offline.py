@@ -338,6 +338,8 @@ def _streamed(learner, X: np.ndarray, Y: np.ndarray, passes: int, progress):
     t0 = clock()
     update(X[0], Y[0])
     spent = clock() - t0
+    if progress is not None:
+        progress(1)
     for a in range(1, len(rows), STREAM_ROWS):
         idx = rows[a : a + STREAM_ROWS]
         Xs, Ys = X[idx], Y[idx]
@@ -346,9 +348,7 @@ def _streamed(learner, X: np.ndarray, Y: np.ndarray, passes: int, progress):
         spent += clock() - t0
         err[a : a + len(idx)] = (P - Ys) ** 2
         if progress is not None:
-            progress(len(idx) + (a == 1))
-    if progress is not None and len(rows) == 1:
-        progress(1)
+            progress(len(idx))
     return err, spent
 
 

@@ -627,7 +627,7 @@ def data_kernel(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     norm_in, norm_out = data_scales(X, Y)
     Xh, Yh = (X, Y) if hyper is None else hyper
     h = hashlib.sha256()
-    for a in (X, Y, Xh, Yh):
+    for a in (X, Y) if hyper is None else (X, Y, Xh, Yh):  # the rows fitted on, hashed once
         h.update(repr(a.shape).encode() + np.ascontiguousarray(a, dtype=np.float64).tobytes())
     key = (h.hexdigest(), int(seed))
     if key not in _DATA_KERNELS:  # the three GP-kernel rules of one data set fit it once
