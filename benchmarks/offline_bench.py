@@ -9,6 +9,11 @@ docs/offline.md says where to get it), one pass over the training rows:
    The stream is repeated ``--repeats`` times per learner, interleaved (learner A, B, C, A, B, C,
    ...), with the settings of run 1, and the median is reported: the machine's 2 cores are shared
    and identical runs vary by up to 2x.
+
+With ``--reference DRIVER`` (benchmarks/lwpr_reference_dataset.c, built against the reference LWPR
+library outside the project: docs/lwpr.md "Speed") the reference library also learns the same
+rows, in the same order, with the settings LWPR's rule chose, and its test nMSE is printed beside
+ours: is LWPR's distance from the GP this implementation's or the algorithm's?
 """
 
 from __future__ import annotations
@@ -16,10 +21,13 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
+import tempfile
 
 import numpy as np
 
 from interrobot.learners import LEARNERS
+from interrobot.learners.base import nmse
 from interrobot.offline import default_learners, evaluate, prequential, read_dataset, warm_up
 
 TARGET_UPDATES_PER_S = 1000.0
@@ -31,6 +39,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--learner", action="append")
     parser.add_argument("--out", default="results/offline-bench")
+    parser.add_argument("--reference", help="the reference LWPR library's data-set driver")
     args = parser.parse_args()
     data = read_dataset(args.data)
     learners = args.learner or default_learners()
@@ -56,7 +65,35 @@ def main() -> None:
     print(f"goal: an online learner at or below the GP: {'yes' if best <= gp else 'no'} "
           f"(best {best:.4f}); LWPR within 2x: "
           f"{'yes' if 'lwpr' in res and res['lwpr']['nmse_mean'] <= 2 * gp else 'no'}")  # fmt: skip
+    if args.reference and "lwpr" in res:
+        theirs, line = reference_lwpr(args.reference, data, res["lwpr"]["settings"])
+        print(f"reference LWPR library, same rows and settings: nMSE {theirs:.4f} "
+              f"({theirs / gp:.2f} x GP; ours {res['lwpr']['nmse_mean']:.4f}); seconds, RFs per "
+              f"output, RFs with more than 2 projections: {line}")  # fmt: skip
     print(f"-> {os.path.join(args.out, 'results.json')}")
+
+
+def reference_lwpr(driver: str, data, shown: dict) -> tuple[float, str]:
+    """The reference library's test nMSE (mean over outputs) after one pass, and its driver's
+    line, on the stream lwpr_reference_dataset.c reads."""
+    n_in, n_out = data.n_inputs, data.n_outputs
+    parts = [
+        [n_in, n_out, len(data.X_train), len(data.X_test)],
+        np.broadcast_to(np.asarray(shown["init_D"], dtype=float), (n_in,)),
+        [shown["init_alpha"], shown.get("init_S2", 1e-10), shown.get("add_threshold", 0.5)],
+        np.broadcast_to(np.asarray(shown["norm_in"], dtype=float), (n_in,)),
+        np.broadcast_to(np.asarray(shown["norm_out"], dtype=float), (n_out,)),
+        data.X_train, data.Y_train, data.X_test,
+    ]  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        stream, pred = os.path.join(tmp, "stream.bin"), os.path.join(tmp, "pred.bin")
+        with open(stream, "wb") as f:
+            for a in parts:
+                f.write(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        line = subprocess.run([driver, stream, "1", pred], check=True, capture_output=True,
+                              text=True).stdout.strip()  # fmt: skip
+        P = np.fromfile(pred).reshape(len(data.X_test), n_out)
+    return float(nmse(data.Y_test, P).mean()), line
 
 
 def _settings(shown: dict) -> dict:

@@ -978,16 +978,28 @@ def automatic_settings(n_dof: int, friction_share: float = 0.0) -> tuple[dict, s
 #: standard deviations, ever narrower: a new RF's reach √(2 ln 10 / init_D) from 6.1 to 1.1.
 DATA_INIT_D = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
 
-#: Most receptive fields a recorded row may activate (w > 0.001, all outputs together) under the
-#: data-set rule. Every active field is updated, at 0.55-1.1 µs an update on the 2-core machine
-#: the speed goal is judged on (real SARCOS, SL Barrett, SL SARCOS: docs/offline.md), so 900
-#: keeps a row within the 1 ms of a 1 kHz loop. A count, not a timing: the same on every machine.
-DATA_MAX_ACTIVE = 900
+#: PLS settings the data-set rule tries once init_D is chosen (:func:`data_settings`): the
+#: reference library's defaults, then projections whose regressions start regularised (their
+#: sums SS_r begin at init_S2 = 0.1, a tenth of one sample at unit distance in the standardised
+#: inputs, not 1e-10) and are added while each cuts the leave-one-out error by 10 % (not half).
+#: With the defaults, on the IAS sets' validation rows (docs/learners.md), nearly every field
+#: kept its first 2 projections of 21: the second one's leave-one-out error, counted from its
+#: first, unregularised updates, stays far above the first one's.
+DATA_PROJECTIONS = ({}, {"init_S2": 0.1, "add_threshold": 0.9})
+
+#: Most PLS projections, summed over the receptive fields a recorded row activates (w > 0.001,
+#: all outputs together), under the data-set rule. Every active field is updated, at 0.55-1.1 µs
+#: for a field of 2 projections on the 2-core machine the speed goal is judged on (real SARCOS,
+#: SL Barrett, SL SARCOS: docs/offline.md), so 900 such fields, 1800 projections, keep a row
+#: within the 1 ms of a 1 kHz loop; a field of more projections costs less per projection. A
+#: count, not a timing: the same on every machine.
+DATA_MAX_PROJECTIONS = 1800
 
 
-def active_fields(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
-    """Mean number of receptive fields, all outputs together, that at most ``rows`` evenly
-    spaced rows of X activate above the update's floor (w > 0.001): the fields a row updates."""
+def active_projections(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
+    """Mean number of PLS projections, summed over the receptive fields (all outputs together)
+    that at most ``rows`` evenly spaced rows of X activate above the update's floor
+    (w > 0.001): the regressions a row updates."""
     Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
     total = 0.0
     for o in range(model.n_outputs_):
@@ -997,7 +1009,8 @@ def active_fields(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
         dx = Xn[:, None, :] - np.array([rf["c"] for rf in rfs])[None]
         D = np.array([np.asarray(rf["D"]) for rf in rfs])
         q = np.einsum("rki,kij,rkj->rk", dx, D, dx) if D.ndim == 3 else (dx**2 * D).sum(-1)
-        total += float((_activation(q, model.kernel) > K.W_ACTIVE).sum(axis=1).mean())
+        nreg = np.array([rf["nreg"] for rf in rfs])
+        total += float(((_activation(q, model.kernel) > K.W_ACTIVE) * nreg).sum(axis=1).mean())
     return total
 
 
@@ -1018,25 +1031,37 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
     learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales ℓᵢ
     on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as wide as
-    round ones on average, wider along the inputs the torques vary slowly with. Of the steps
-    fitted, those whose fields a validation row activates at most :data:`DATA_MAX_ACTIVE` of
-    (:func:`active_fields`) compete, and the best score wins (a tie: the earlier, round
-    first); when none is within the bound, the one activating the fewest. init_alpha is the
-    automatic setting's 0.01.
+    round ones on average, wider along the inputs the torques vary slowly with. Then, with that
+    init_D, the PLS settings of :data:`DATA_PROJECTIONS` are validated the same way. At each of
+    the two stages, of the candidates fitted those whose fields a validation row activates at
+    most :data:`DATA_MAX_PROJECTIONS` projections of (:func:`active_projections`) compete, and
+    the best score wins (a tie: the earlier, round first, the defaults first); when none is
+    within the bound, the one activating the fewest. init_alpha is the automatic setting's 0.01.
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
     ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     scored = [
-        entry
+        ({"init_D": d}, score, cost)
         for steps in (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
-        for entry in validation_scores(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper,
-                                       ladder=True, measure=active_fields)  # fmt: skip
-    ]
-    within = [e for e in scored if e[2] <= DATA_MAX_ACTIVE]
-    best = min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
-    return {"init_D": best[0], **base}
+        for d, score, cost in validation_scores(
+            steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper, ladder=True,
+            measure=active_projections,
+        )
+    ]  # fmt: skip
+    chosen = _within_bound(scored)
+    more = validation_scores(DATA_PROJECTIONS[1:], lambda p: LWPR(**chosen[0], **p, **base), X, Y,
+                             hyper, measure=active_projections)  # fmt: skip
+    chosen = _within_bound([chosen, *((c | chosen[0], *rest) for c, *rest in more)])
+    return {**chosen[0], **base}
+
+
+def _within_bound(scored: list) -> tuple:
+    """Of (settings, validation score, active projections) entries, the best score among those
+    within :data:`DATA_MAX_PROJECTIONS` (a tie: the earliest), else the one costing least."""
+    within = [e for e in scored if e[2] <= DATA_MAX_PROJECTIONS]
+    return min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
 
 
 def lwpr_settings(spec) -> dict:
