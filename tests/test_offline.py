@@ -332,9 +332,9 @@ def test_validation_ladder_stops_at_the_first_step_that_scores_worse():
     assert {n for _, _, n in got} == {40}  # measured on the 40 validation rows
 
 
-def test_active_projections_counts_what_a_plain_loop_counts():
+def test_active_cost_counts_what_a_plain_loop_counts():
     from interrobot.learners import _lwpr_kernels as K
-    from interrobot.learners.lwpr import active_projections
+    from interrobot.learners.lwpr import EXTRA_PROJECTION_COST, active_cost
 
     X, Y = _rows(300, seed=2)
     for kernel in ("gaussian", "bisquare"):
@@ -347,20 +347,16 @@ def test_active_projections_counts_what_a_plain_loop_counts():
                 for x in rows / X.std(axis=0):
                     d = x - rf["c"]
                     if K._kernel_w(float(d @ rf["D"] @ d), code) > K.W_ACTIVE:
-                        want, fields = want + rf["nreg"], fields + 1
-        assert active_projections(model, rows, rows=len(rows)) == pytest.approx(want / len(rows))
-        assert 2 * fields < want  # some fields grew beyond their first two projections
+                        want += 1 + EXTRA_PROJECTION_COST * (rf["nreg"] - 2)
+                        fields += 1
+        assert active_cost(model, rows, rows=len(rows)) == pytest.approx(want / len(rows))
+        assert fields < want  # some fields grew beyond their first two projections
         assert 0 < fields / len(rows) < sum(model.n_receptive_fields_)
 
 
-def test_lwpr_rule_chooses_init_d_then_projections_within_the_cost_bound(monkeypatch):
+def test_lwpr_rule_chooses_init_d_along_two_ladders_within_the_cost_bound(monkeypatch):
     from interrobot.learners import lwpr as lwpr_module
-    from interrobot.learners.lwpr import (
-        DATA_INIT_D,
-        DATA_PROJECTIONS,
-        active_projections,
-        data_settings,
-    )
+    from interrobot.learners.lwpr import DATA_INIT_D, active_cost, data_settings
     from interrobot.learners.rff import data_kernel
 
     X, Y = _rows(300, seed=5)
@@ -368,33 +364,22 @@ def test_lwpr_rule_chooses_init_d_then_projections_within_the_cost_bound(monkeyp
     ell = np.asarray(data_kernel(X, Y, 0)["length_scale"])
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     base = dict(init_alpha=0.01, norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
-
-    def scored(settings):
-        model = LWPR(**settings, **base).fit(X[:240], Y[:240])
-        score = float(nmse(Y[240:], model.predict(X[240:])).mean())
-        return settings, score, active_projections(model, X[240:])
-
-    def best(entries, bound):  # within the bound the best score, else the cheapest
-        within = [e for e in entries if e[2] <= bound]
-        return min(within, key=lambda e: e[1]) if within else min(entries, key=lambda e: e[2])
-
     fitted = []
     for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
+        scores = []
         for c in ladder:  # a plain ladder: in order, until a step validates worse
-            fitted.append(scored({"init_D": c}))
-            if len(fitted) > 1 and c is not ladder[0] and fitted[-1][1] > fitted[-2][1]:
+            model = LWPR(init_D=c, **base).fit(X[:240], Y[:240])
+            scores.append(float(nmse(Y[240:], model.predict(X[240:])).mean()))
+            fitted.append((c, scores[-1], active_cost(model, X[240:])))
+            if len(scores) > 1 and scores[-1] > scores[-2]:
                 break
-    costs = sorted(cost for *_, cost in fitted)
-    for bound in (1e9, costs[1], -1.0):  # all, some, none within
-        monkeypatch.setattr(lwpr_module, "DATA_MAX_PROJECTIONS", bound)
-        first = best(fitted, bound)
-        second = [first, *(scored({**first[0], **p}) for p in DATA_PROJECTIONS[1:])]
-        want = best(second, bound)[0]
+    for bound in (1e9, sorted(a for *_, a in fitted)[1], -1.0):  # all, some, none within
+        monkeypatch.setattr(lwpr_module, "DATA_MAX_ACTIVE", bound)
+        within = [f for f in fitted if f[2] <= bound]
+        want = min(within, key=lambda f: f[1]) if within else min(fitted, key=lambda f: f[2])
         settings = data_settings(X, Y, seed=0)
-        assert set(settings) == {*want, *base}
-        np.testing.assert_allclose(settings["init_D"], want["init_D"], rtol=1e-12)
-        for k in ("init_S2", "add_threshold"):
-            assert settings.get(k) == want.get(k)
+        np.testing.assert_allclose(settings["init_D"], want[0], rtol=1e-12)
+        assert set(settings) == {"init_D", *base}
         assert settings["init_alpha"] == 0.01
         np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
 

@@ -978,28 +978,24 @@ def automatic_settings(n_dof: int, friction_share: float = 0.0) -> tuple[dict, s
 #: standard deviations, ever narrower: a new RF's reach √(2 ln 10 / init_D) from 6.1 to 1.1.
 DATA_INIT_D = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
 
-#: PLS settings the data-set rule tries once init_D is chosen (:func:`data_settings`): the
-#: reference library's defaults, then projections whose regressions start regularised (their
-#: sums SS_r begin at init_S2 = 0.1, a tenth of one sample at unit distance in the standardised
-#: inputs, not 1e-10) and are added while each cuts the leave-one-out error by 10 % (not half).
-#: With the defaults, on the IAS sets' validation rows (docs/learners.md), nearly every field
-#: kept its first 2 projections of 21: the second one's leave-one-out error, counted from its
-#: first, unregularised updates, stays far above the first one's.
-DATA_PROJECTIONS = ({}, {"init_S2": 0.1, "add_threshold": 0.9})
+#: Most receptive-field updates a recorded row may cost under the data-set rule, in fields of 2
+#: projections (:func:`active_cost`). Every field a row activates (w > 0.001, all outputs
+#: together) is updated, at 0.55-1.1 µs for a field of 2 projections on the 2-core machine the
+#: speed goal is judged on (real SARCOS, SL Barrett, SL SARCOS: docs/offline.md), so 900 keep a
+#: row within the 1 ms of a 1 kHz loop. A count, not a timing: the same on every machine.
+DATA_MAX_ACTIVE = 900
 
-#: Most PLS projections, summed over the receptive fields a recorded row activates (w > 0.001,
-#: all outputs together), under the data-set rule. Every active field is updated, at 0.55-1.1 µs
-#: for a field of 2 projections on the 2-core machine the speed goal is judged on (real SARCOS,
-#: SL Barrett, SL SARCOS: docs/offline.md), so 900 such fields, 1800 projections, keep a row
-#: within the 1 ms of a 1 kHz loop; a field of more projections costs less per projection. A
-#: count, not a timing: the same on every machine.
-DATA_MAX_PROJECTIONS = 1800
+#: What each projection beyond a field's first 2 adds to its update, in fields of 2: measured
+#: 0.03-0.07 µs a projection (two PLS settings on the four IAS sets, docs/offline.md) against
+#: 0.55-1.1 µs a field, so at most 0.13; counted as 0.25.
+EXTRA_PROJECTION_COST = 0.25
 
 
-def active_projections(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
-    """Mean number of PLS projections, summed over the receptive fields (all outputs together)
-    that at most ``rows`` evenly spaced rows of X activate above the update's floor
-    (w > 0.001): the regressions a row updates."""
+def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
+    """Mean cost of the receptive-field updates at most ``rows`` evenly spaced rows of X make,
+    in fields of 2 projections: each field (all outputs together) a row activates above the
+    update's floor (w > 0.001) counts 1, plus :data:`EXTRA_PROJECTION_COST` for each projection
+    it has beyond 2."""
     Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
     total = 0.0
     for o in range(model.n_outputs_):
@@ -1009,8 +1005,8 @@ def active_projections(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
         dx = Xn[:, None, :] - np.array([rf["c"] for rf in rfs])[None]
         D = np.array([np.asarray(rf["D"]) for rf in rfs])
         q = np.einsum("rki,kij,rkj->rk", dx, D, dx) if D.ndim == 3 else (dx**2 * D).sum(-1)
-        nreg = np.array([rf["nreg"] for rf in rfs])
-        total += float(((_activation(q, model.kernel) > K.W_ACTIVE) * nreg).sum(axis=1).mean())
+        cost = 1.0 + EXTRA_PROJECTION_COST * (np.array([rf["nreg"] for rf in rfs]) - 2)
+        total += float(((_activation(q, model.kernel) > K.W_ACTIVE) * cost).sum(axis=1).mean())
     return total
 
 
@@ -1031,37 +1027,26 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
     learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales ℓᵢ
     on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as wide as
-    round ones on average, wider along the inputs the torques vary slowly with. Then, with that
-    init_D, the PLS settings of :data:`DATA_PROJECTIONS` are validated the same way. At each of
-    the two stages, of the candidates fitted those whose fields a validation row activates at
-    most :data:`DATA_MAX_PROJECTIONS` projections of (:func:`active_projections`) compete, and
-    the best score wins (a tie: the earlier, round first, the defaults first); when none is
-    within the bound, the one activating the fewest. init_alpha is the automatic setting's 0.01.
+    round ones on average, wider along the inputs the torques vary slowly with. Of the steps
+    fitted, those whose updates of a validation row cost at most :data:`DATA_MAX_ACTIVE`
+    fields of 2 projections (:func:`active_cost`) compete, and the best score wins (a tie: the
+    earlier, round first); when none is within the bound, the one costing least. init_alpha is
+    the automatic setting's 0.01; the other settings are the class defaults (why not
+    regularised projections: docs/offline.md).
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
     ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     scored = [
-        ({"init_D": d}, score, cost)
+        entry
         for steps in (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
-        for d, score, cost in validation_scores(
-            steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper, ladder=True,
-            measure=active_projections,
-        )
-    ]  # fmt: skip
-    chosen = _within_bound(scored)
-    more = validation_scores(DATA_PROJECTIONS[1:], lambda p: LWPR(**chosen[0], **p, **base), X, Y,
-                             hyper, measure=active_projections)  # fmt: skip
-    chosen = _within_bound([chosen, *((c | chosen[0], *rest) for c, *rest in more)])
-    return {**chosen[0], **base}
-
-
-def _within_bound(scored: list) -> tuple:
-    """Of (settings, validation score, active projections) entries, the best score among those
-    within :data:`DATA_MAX_PROJECTIONS` (a tie: the earliest), else the one costing least."""
-    within = [e for e in scored if e[2] <= DATA_MAX_PROJECTIONS]
-    return min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
+        for entry in validation_scores(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper,
+                                       ladder=True, measure=active_cost)  # fmt: skip
+    ]
+    within = [e for e in scored if e[2] <= DATA_MAX_ACTIVE]
+    best = min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
+    return {"init_D": best[0], **base}
 
 
 def lwpr_settings(spec) -> dict:
