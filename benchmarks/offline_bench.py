@@ -26,7 +26,7 @@ import tempfile
 
 import numpy as np
 
-from interrobot.learners import LEARNERS
+from interrobot.learners import LEARNERS, LWPR
 from interrobot.learners.base import nmse
 from interrobot.offline import default_learners, evaluate, prequential, read_dataset, warm_up
 
@@ -77,12 +77,13 @@ def reference_lwpr(driver: str, data, shown: dict) -> tuple[float, str]:
     """The reference library's test nMSE (mean over outputs) after one pass, and its driver's
     line, on the stream lwpr_reference_dataset.c reads."""
     n_in, n_out = data.n_inputs, data.n_outputs
+    p = {**LWPR().get_params(), **shown}  # what the rule left out is at the class default
     parts = [
         [n_in, n_out, len(data.X_train), len(data.X_test)],
-        np.broadcast_to(np.asarray(shown["init_D"], dtype=float), (n_in,)),
-        [shown["init_alpha"], shown.get("init_S2", 1e-10), shown.get("add_threshold", 0.5)],
-        np.broadcast_to(np.asarray(shown["norm_in"], dtype=float), (n_in,)),
-        np.broadcast_to(np.asarray(shown["norm_out"], dtype=float), (n_out,)),
+        np.broadcast_to(np.asarray(p["init_D"], dtype=float), (n_in,)),
+        [p["init_alpha"], p["init_S2"], p["add_threshold"]],
+        np.broadcast_to(np.asarray(p["norm_in"], dtype=float), (n_in,)),
+        np.broadcast_to(np.asarray(p["norm_out"], dtype=float), (n_out,)),
         data.X_train, data.Y_train, data.X_test,
     ]  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:

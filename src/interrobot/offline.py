@@ -291,6 +291,12 @@ def _one_sample_calls(learner) -> tuple[Callable, Callable]:
     return predict, update
 
 
+#: Rows between progress calls of :func:`prequential`, and per ``learn_stream`` call (a call
+#: converts the model's state there and back: for I-SSGPR O(m² n_out), 1 % of 1000 rows).
+PROGRESS_ROWS = 200
+STREAM_ROWS = 1000
+
+
 def prequential(learner, X: np.ndarray, Y: np.ndarray, passes: int = 1, progress=None):
     """Stream the rows in order ``passes`` times: predict each row, then learn it.
 
@@ -320,12 +326,6 @@ def prequential(learner, X: np.ndarray, Y: np.ndarray, passes: int = 1, progress
     if progress is not None:
         progress((passes * n) % PROGRESS_ROWS)
     return err, spent
-
-
-#: Rows between progress calls of :func:`prequential`, and per ``learn_stream`` call (a call
-#: converts the model's state there and back: for I-SSGPR O(m² n_out), 1 % of 1000 rows).
-PROGRESS_ROWS = 200
-STREAM_ROWS = 1000
 
 
 def _streamed(learner, X: np.ndarray, Y: np.ndarray, passes: int, progress):
