@@ -13,7 +13,9 @@ docs/offline.md says where to get it), one pass over the training rows:
 With ``--reference DRIVER`` (benchmarks/lwpr_reference_dataset.c, built against the reference LWPR
 library outside the project: docs/lwpr.md "Speed") the reference library also learns the same
 rows, in the same order, with the settings LWPR's rule chose, and its test nMSE is printed beside
-ours: is LWPR's distance from the GP this implementation's or the algorithm's?
+ours: is LWPR's distance from the GP this implementation's or the algorithm's? The library has
+only PLS fields: when the rule chose recursive least squares fields, both run PLS fields of the
+rule's init_D (the class's other defaults).
 """
 
 from __future__ import annotations
@@ -66,10 +68,18 @@ def main() -> None:
           f"(best {best:.4f}); LWPR within 2x: "
           f"{'yes' if 'lwpr' in res and res['lwpr']['nmse_mean'] <= 2 * gp else 'no'}")  # fmt: skip
     if args.reference and "lwpr" in res:
-        theirs, line = reference_lwpr(args.reference, data, res["lwpr"]["settings"])
-        print(f"reference LWPR library, same rows and settings: nMSE {theirs:.4f} "
-              f"({theirs / gp:.2f} x GP; ours {res['lwpr']['nmse_mean']:.4f}); seconds, RFs per "
-              f"output, RFs with more than 2 projections: {line}")  # fmt: skip
+        shown = res["lwpr"]["settings"]
+        pls = {k: v for k, v in shown.items() if k not in ("regression", "init_S2")}
+        ours = res["lwpr"]["nmse_mean"]
+        if pls != shown:  # rls fields: ours with PLS fields of the same init_D
+            model = LWPR(**_settings(pls))
+            prequential(model, data.X_train, data.Y_train)
+            ours = float(nmse(data.Y_test, model.predict(data.X_test)).mean())
+        theirs, line = reference_lwpr(args.reference, data, pls)
+        what = "settings" if pls == shown else "init_D, PLS fields"
+        print(f"reference LWPR library, same rows and {what}: nMSE {theirs:.4f} "
+              f"({theirs / gp:.2f} x GP; ours {ours:.4f}); seconds, RFs per output, RFs with "
+              f"more than 2 projections: {line}")  # fmt: skip
     print(f"-> {os.path.join(args.out, 'results.json')}")
 
 

@@ -73,6 +73,27 @@ class RefRF:
         # Memory traces of the full metric gradient (dist_gradient="full").
         self.H = np.zeros(n)
         self.Rt = np.zeros(n)
+        # regression="rls": every sample seen with its discounted weight, and the prior's
+        # discount; the local model is solved afresh from them (batch weighted ridge regression).
+        self.rls = p.get("regression", "pls") == "rls"
+        if self.rls:
+            self.nreg = 1
+            self.seen = [(x.copy(), float(y), 1.0)]
+            self.prior = p["init_S2"]
+            self.inv_cov = np.eye(n) / p["init_S2"]
+
+    def solve(self):
+        """rls: weighted means, inverse covariance (with the ridge prior) and coefficients of the
+        samples seen, in batch form."""
+        X = np.array([s[0] for s in self.seen])
+        Y = np.array([s[1] for s in self.seen])
+        om = np.array([s[2] for s in self.seen])
+        mean_x = om @ X / om.sum()
+        Z = X - mean_x
+        C = self.prior * np.eye(X.shape[1]) + (Z * om[:, None]).T @ Z
+        inv_cov = np.linalg.inv(C)
+        beta = inv_cov @ (Z.T @ (om * (Y - om @ Y / om.sum())))
+        return inv_cov, beta
 
     def projections(self, z):
         """s_r and the residual input xres_r entering each projection r."""
@@ -86,8 +107,12 @@ class RefRF:
         return s, xres
 
     def predict(self, x):
+        """The local prediction at x and its leverage factor (Σ s_r² / SS_r; rls: zᵀC⁻¹z)."""
+        if self.rls:
+            z = x - self.mean_x
+            return self.beta0 + self.beta @ z, float(z @ self.inv_cov @ z)
         s, _ = self.projections(x - self.mean_x)
-        return self.beta0 + self.beta[: self.nreg] @ s, s
+        return self.beta0 + self.beta[: self.nreg] @ s, float(np.sum(s**2 / self.SS[: self.nreg]))
 
     def update(self, x, y, w, dx, q, p):
         n = x.size
@@ -100,6 +125,9 @@ class RefRF:
         self.beta0 = (w_old * self.beta0 + w * y) / w_new
         z = x - self.mean_x
         yres = y - self.beta0
+        if self.rls:
+            self._update_rls(x, y, w, dx, q, z, yres, p)
+            return
         # Leave-one-out residuals and PLS targets, from the model before the update.
         s, xres = self.projections(z)
         partial = np.cumsum(self.beta[:R] * s)
@@ -168,6 +196,26 @@ class RefRF:
             mse = self.sum_e_cv2[:R] / self.sum_w[:R]
             if mse[R - 1] < p["add_threshold"] * mse[R - 2]:
                 self.nreg += 1
+
+    def _update_rls(self, x, y, w, dx, q, z, yres, p):
+        lam = self.lam[0]
+        e_cv = yres - self.beta @ z  # the coefficients before this sample
+        self.seen = [(xs, ys, lam * om) for xs, ys, om in self.seen] + [(x.copy(), float(y), w)]
+        self.prior *= lam
+        self.inv_cov, self.beta = self.solve()
+        e = yres - self.beta @ z
+        self.sum_w[0] = lam * self.sum_w[0] + w
+        self.n_data[0] = lam * self.n_data[0] + 1
+        self.sum_e_cv2[0] = lam * self.sum_e_cv2[0] + w * e_cv**2
+        self.sum_e2 = lam * self.sum_e2 + w * e**2
+        if self.n_data[0] > 2 * x.size:
+            self.trust = True
+        if p["update_D"]:
+            h = w * float(z @ self.inv_cov @ z)
+            if h < 1.0:
+                E, W = self.sum_e_cv2[0], self.sum_w[0]
+                self._metric_step(w, dx, q, (e_cv**2 - E / W) / W, p)
+        self.lam[:1] = p["tau_lambda"] * self.lam[:1] + p["final_lambda"] * (1 - p["tau_lambda"])
 
     def _metric_step(self, w, dx, q, dJ1dw, p):
         """One step on M down ∂J/∂M = ∂J1/∂w ∂w/∂M + penalty; returns the transient multiplier."""
@@ -291,6 +339,10 @@ class RefLWPR:
                 for name in ("SXY", "SSX", "SS", "SY", "sum_w", "n_data", "sum_e_cv2", "H", "Rt"):
                     setattr(rf, name, getattr(rf, name) * f)
                 rf.sum_e2 *= f
+                if rf.rls:
+                    rf.seen = [(xs, ys, f * om) for xs, ys, om in rf.seen]
+                    rf.prior *= f
+                    rf.inv_cov, rf.beta = rf.solve()
 
     def predict(self, x, cutoff=0.001):
         """(y, conf): the weighted mean of the trustworthy local predictions, and the standard
@@ -306,12 +358,12 @@ class RefLWPR:
                 dx = xn - rf.c
                 w = activation(float(dx @ rf.D @ dx), self.p["kernel"])
                 if w > cutoff:
-                    yk, s = rf.predict(xn)
+                    yk, lev = rf.predict(xn)
                     R = rf.nreg
                     mse = rf.sum_e_cv2[R - 1] / rf.sum_w[R - 1]
                     ws.append(w)
                     ys.append(yk)
-                    vs.append(mse * (1.0 + w * np.sum(s**2 / rf.SS[:R])))
+                    vs.append(mse * (1.0 + w * lev))
             if ws:
                 ws, ys, vs = np.array(ws), np.array(ys), np.array(vs)
                 mean = ws @ ys / ws.sum()

@@ -92,6 +92,43 @@ def _load_fails(path: str) -> str:
     return _one_line(exc)
 
 
+def _as_version_2(m):
+    m.update(version=2)
+    del m["params"]["regression"]
+
+
+def test_lwpr_version_2_files_load_as_pls(saved, lwpr_model):
+    """Files written before the regression setting (version 2: no such parameter, one fprm slot
+    fewer) load as the PLS models they are and predict exactly as before."""
+    old = _edited(saved, meta_json=_meta(_as_version_2), fprm=lambda f: f[: K.F_REGRESSION])
+    model = load(old)
+    assert model.regression == "pls" and model._s_fprm[K.F_REGRESSION] == K.PLS
+    X = np.random.default_rng(1).uniform(-1, 1, size=(50, 3))
+    np.testing.assert_array_equal(model.predict(X), lwpr_model.predict(X))
+    newer = _edited(saved, meta_json=_meta(lambda m: m.update(version=4)))
+    assert _load_fails(newer).endswith(
+        "meta_json: format 'interrobot-lwpr' version 4, expected 'interrobot-lwpr' version 2 to 3"
+    )
+
+
+def test_lwpr_rls_model_round_trips_and_edits_are_refused(tmp_path):
+    X = np.random.default_rng(2).uniform(-1, 1, size=(300, 3))
+    y = np.sin(2 * X[:, 0]) + X[:, 1] * X[:, 2]
+    model = LWPR(init_D=5.0, regression="rls", init_S2=0.01).fit(X, y)
+    path = str(tmp_path / "rls.npz")
+    model.save(path)
+    back = load(path)
+    assert back.regression == "rls"
+    np.testing.assert_array_equal(back.predict(X[:40]), model.predict(X[:40]))
+    back.partial_fit(X[:20], y[:20])  # and it goes on learning as the original would
+    model.partial_fit(X[:20], y[:20])
+    np.testing.assert_array_equal(back.predict(X[:40]), model.predict(X[:40]))
+    nreg = _edited(path, rf_int=lambda a: np.where(np.arange(a.shape[-1]) == K.NREG, 2, a))
+    assert _load_fails(nreg).endswith("rf_int: an rls RF has one regression (projection count 1)")
+    grad = _edited(path, fprm=lambda f: np.where(np.arange(len(f)) == K.F_DIST_GRAD, 1.0, f))
+    assert "fprm: regression='rls' needs dist_gradient='leading'" in _load_fails(grad)
+
+
 def test_lwpr_saved_file_has_checksum_and_old_files_without_it_load(saved, lwpr_model):
     assert re.fullmatch("[0-9a-f]{64}", str(_arrays(saved)["sha256"]))
     X = np.random.default_rng(1).uniform(-1, 1, size=(50, 3))

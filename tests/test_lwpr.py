@@ -53,6 +53,16 @@ REF_CASES = [
 ]
 # Every configuration again with the leading-term metric gradient (the package default).
 REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("update_D", True)]
+# The recursive least squares local models (with the leading gradient, which they need), each
+# checked against the batch weighted ridge regression on the samples an RF has seen.
+RLS = dict(regression="rls", dist_gradient="leading")
+REF_CASES += [
+    dict(n_in=2, n_out=1, init_S2=0.01, **RLS),
+    dict(n_in=3, n_out=2, init_S2=0.1, diag_only=False, meta=True, w_gen=0.2, w_prune=0.4, **RLS),
+    dict(n_in=3, n_out=2, init_S2=1.0, w_gen=0.3, w_prune=0.5, kernel="bisquare", **RLS),
+    dict(n_in=2, n_out=1, init_S2=0.01, update_D=False, **RLS),
+    dict(n_in=1, n_out=1, init_S2=0.01, norm_in=0.5, norm_out=2.0, **RLS),
+]
 
 
 @pytest.mark.parametrize(
@@ -91,23 +101,22 @@ def test_matches_reference(case):
         for a, b in zip(fast, slow, strict=True):
             R = b.nreg
             assert a["nreg"] == R and a["trustworthy"] == b.trust
-            for key, value in [
+            if b.rls:
+                pairs = [("beta", b.beta), ("inv_cov", b.inv_cov), ("sum_e2", b.sum_e2)]
+            else:
+                pairs = [("beta", b.beta[:R]), ("U", b.U[:R]), ("P", b.P[:R]), ("SS", b.SS[:R]),
+                         ("H", b.H[:R]), ("R", b.Rt[:R])]  # fmt: skip
+            for key, value in pairs + [
                 ("c", b.c),
                 ("M", b.M),
                 ("D", b.D),
                 ("alpha", b.alpha),
                 ("beta0", b.beta0),
-                ("beta", b.beta[:R]),
                 ("mean_x", b.mean_x),
                 ("var_x", b.var_x),
-                ("U", b.U[:R]),
-                ("P", b.P[:R]),
-                ("SS", b.SS[:R]),
                 ("sum_w", b.sum_w[:R]),
                 ("sum_e_cv2", b.sum_e_cv2[:R]),
                 ("lam", b.lam[:R]),
-                ("H", b.H[:R]),
-                ("R", b.Rt[:R]),
             ]:
                 np.testing.assert_allclose(a[key], value, rtol=1e-9, atol=1e-9, err_msg=key)
 
@@ -134,6 +143,37 @@ def test_reference_case_exercises_the_features():
     lead = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, dist_gradient="leading")
     lead.fit(X, Y)
     assert not np.allclose(f.predict(X[:50]), lead.predict(X[:50]), atol=1e-6)
+    # The rls cases really prune, adapt the metric (full, off-diagonal) and trust their RFs.
+    r = LWPR(init_D=20.0, init_alpha=100.0, diag_only=False, meta=True, w_gen=0.2, w_prune=0.4,
+             init_S2=0.1, **RLS).fit(X, Y)  # fmt: skip
+    rrfs = r.receptive_fields(0)
+    assert r.n_pruned_.sum() > 0 and all(rf["nreg"] == 1 for rf in rrfs)
+    assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rrfs) and any(rf["trustworthy"] for rf in rrfs)
+    assert any(np.abs(rf["beta"]).min() > 1e-3 for rf in rrfs)  # every input's coefficient
+
+
+def test_rls_fits_a_local_plane_exactly_where_pls_has_not_converged():
+    """One wide RF on a noise-free plane in 5 inputs: after one pass rls has its coefficients to
+    round-off (a ridge that has decayed), PLS's two projections are still far off."""
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-0.3, 0.3, size=(300, 5))
+    a = np.array([1.0, -2.0, 0.5, 3.0, -1.0])
+    y = X @ a + 0.7
+    kw = dict(init_D=0.01, update_D=False, init_S2=1e-8)
+    rls = LWPR(regression="rls", **kw).fit(X, y)
+    pls = LWPR(**kw).fit(X, y)
+    assert rls.n_receptive_fields_[0] == pls.n_receptive_fields_[0] == 1
+    Q = rng.uniform(-0.3, 0.3, size=(50, 5))
+    np.testing.assert_allclose(rls.receptive_fields(0)[0]["beta"], a, rtol=1e-6)
+    np.testing.assert_allclose(rls.predict(Q), Q @ a + 0.7, atol=1e-6)
+    assert np.abs(pls.predict(Q) - (Q @ a + 0.7)).max() > 1e-2
+
+
+def test_rls_refuses_the_full_gradient():
+    with pytest.raises(InvalidParameterError, match="regression='rls' needs dist_gradient"):
+        LWPR(regression="rls", dist_gradient="full").fit(np.zeros((3, 2)), np.zeros(3))
+    with pytest.raises(InvalidParameterError, match="regression"):
+        LWPR(regression="ols").fit(np.zeros((3, 2)), np.zeros(3))
 
 
 def _loo_cost(w, s, y):
@@ -194,10 +234,12 @@ def test_full_metric_gradient_matches_finite_differences():
         assert abs(lead[a, m] - fd) > 1e-3 * abs(fd)
 
 
-@pytest.mark.parametrize("grad", ["full", "leading"])
-def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
+@pytest.mark.parametrize(
+    "grad,regression", [("full", "pls"), ("leading", "pls"), ("leading", "rls")]
+)
+def test_discount_matches_reference_and_scales_the_forgetting_sums(grad, regression):
     X, Y = _stream(2, 2, 400, seed=8)
-    kw = dict(dist_gradient=grad, diag_only=False)
+    kw = dict(dist_gradient=grad, diag_only=False, regression=regression, init_S2=0.01)
     model = LWPR(init_D=20.0, init_alpha=100.0, **kw).fit(X[:300], Y[:300])
     ref = RefLWPR(2, 2, 20.0 * np.eye(2), np.full((2, 2), 100.0), **kw)
     for x, y in zip(X[:300], Y[:300], strict=True):
@@ -212,6 +254,7 @@ def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
         for a, b in zip(model.receptive_fields(o), before[o], strict=True):
             for key, value in b.items():
                 expected = 0.25 * value if key in scaled else value
+                expected = value / 0.25 if key == "inv_cov" else expected  # rls: C decays
                 np.testing.assert_array_equal(a[key], expected, err_msg=key)
     # The next sample's weighted mean: old data weigh 0.25 of λ₀Σw against the new sample.
     rf = model.receptive_fields(0)[0]
@@ -238,12 +281,14 @@ def test_discount_matches_reference_and_scales_the_forgetting_sums(grad):
             model.discount(bad)
 
 
-@pytest.mark.parametrize("kernel", ["gaussian", "bisquare"])
-def test_jacobian_matches_finite_differences(kernel):
+@pytest.mark.parametrize("kernel,regression", [("gaussian", "pls"), ("bisquare", "pls"),
+                                               ("gaussian", "rls")])  # fmt: skip
+def test_jacobian_matches_finite_differences(kernel, regression):
     X, Y = _stream(3, 2, 600, seed=12)
     m = LWPR(init_D=10.0, init_alpha=50.0, norm_in=[1.0, 2.0, 0.5], norm_out=[1.0, 3.0])
-    m.set_params(kernel=kernel, diag_only=False).fit(X, Y)
-    assert (m.receptive_fields(0)[0]["nreg"] >= 2) and m.n_receptive_fields_.min() > 5
+    m.set_params(kernel=kernel, diag_only=False, regression=regression, init_S2=0.01).fit(X, Y)
+    assert (m.receptive_fields(0)[0]["nreg"] >= 2 or regression == "rls")
+    assert m.n_receptive_fields_.min() > 5
     rng = np.random.default_rng(3)
     for x in rng.uniform(-0.8, 0.8, size=(10, 3)):
         J = m.jacobian(x)
@@ -300,6 +345,7 @@ def _smooth_stream(n_in: int, n_out: int, n: int, seed: int):
         dict(n_in=3, n_out=2, diag_only=False, meta=True),
         dict(n_in=2, n_out=1, w_gen=0.3, w_prune=0.5, kernel="bisquare"),
         dict(n_in=3, n_out=2, diag_only=False, w_gen=0.2, w_prune=0.4, dist_gradient="full"),
+        dict(n_in=3, n_out=2, w_gen=0.2, w_prune=0.4, regression="rls", init_S2=0.01),
     ],
     ids=str,
 )
@@ -327,9 +373,11 @@ def test_single_sample_paths_with_candidate_cache_equal_the_full_scan(case):
         np.testing.assert_array_equal(getattr(a, "_s_" + name), getattr(b, "_s_" + name))
 
 
-def test_update_predict_one_equals_update_one_then_predict_one():
+@pytest.mark.parametrize("regression", ["pls", "rls"])
+def test_update_predict_one_equals_update_one_then_predict_one(regression):
     Xd, Xm, Y = _smooth_stream(3, 2, 1500, seed=7)
-    a, b = LWPR(init_D=50.0), LWPR(init_D=50.0)
+    kw = dict(init_D=50.0, regression=regression, init_S2=0.01 if regression == "rls" else 1e-10)
+    a, b = LWPR(**kw), LWPR(**kw)
     for k in range(len(Xm) - 1):  # from the first sample on, through capacity growth
         b.update_one(Xm[k], Y[k])
         np.testing.assert_array_equal(

@@ -352,11 +352,26 @@ def test_active_cost_counts_what_a_plain_loop_counts():
         assert active_cost(model, rows, rows=len(rows)) == pytest.approx(want / len(rows))
         assert fields < want  # some fields grew beyond their first two projections
         assert 0 < fields / len(rows) < sum(model.n_receptive_fields_)
+    # rls fields: each counts its O(n²) update's cost (2 fields of 2 projections at 21 inputs).
+    from interrobot.learners.lwpr import rls_field_cost
+
+    assert (rls_field_cost(3), rls_field_cost(21), rls_field_cost(42)) == (1.0, 2.0, 8.0)
+    X6 = np.hstack([X, X**2])  # 6 inputs
+    model = LWPR(init_D=4.0, regression="rls", init_S2=0.1, norm_in=X6.std(axis=0)).fit(X6, Y)
+    fields = sum(
+        K._kernel_w(float((x - rf["c"]) @ rf["D"] @ (x - rf["c"])), 0) > K.W_ACTIVE
+        for o in range(model.n_outputs_) for rf in model.receptive_fields(o)
+        for x in X6[::3] / X6.std(axis=0)
+    )  # fmt: skip
+    got = active_cost(model, X6[::3], rows=len(X6[::3]))
+    assert got == pytest.approx(fields * rls_field_cost(6) / len(X6[::3])) and fields > 0
 
 
-def test_lwpr_rule_chooses_init_d_along_two_ladders_within_the_cost_bound(monkeypatch):
+def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkeypatch):
+    """The rule against a plain reimplementation: PLS and rls init_D ladders, then the other
+    ridges at the best rls step within the bound, at three bounds."""
     from interrobot.learners import lwpr as lwpr_module
-    from interrobot.learners.lwpr import DATA_INIT_D, active_cost, data_settings
+    from interrobot.learners.lwpr import DATA_INIT_D, DATA_RLS_RIDGES, active_cost, data_settings
     from interrobot.learners.rff import data_kernel
 
     X, Y = _rows(300, seed=5)
@@ -364,24 +379,38 @@ def test_lwpr_rule_chooses_init_d_along_two_ladders_within_the_cost_bound(monkey
     ell = np.asarray(data_kernel(X, Y, 0)["length_scale"])
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     base = dict(init_alpha=0.01, norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
+
+    def fit(extra):
+        model = LWPR(**extra, **base).fit(X[:240], Y[:240])
+        return extra, float(nmse(Y[240:], model.predict(X[240:])).mean()), active_cost(
+            model, X[240:])
+
     fitted = []
-    for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
-        scores = []
-        for c in ladder:  # a plain ladder: in order, until a step validates worse
-            model = LWPR(init_D=c, **base).fit(X[:240], Y[:240])
-            scores.append(float(nmse(Y[240:], model.predict(X[240:])).mean()))
-            fitted.append((c, scores[-1], active_cost(model, X[240:])))
-            if len(scores) > 1 and scores[-1] > scores[-2]:
-                break
-    for bound in (1e9, sorted(a for *_, a in fitted)[1], -1.0):  # all, some, none within
+    rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGES[0]}
+    for extra in ({}, rls):
+        for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
+            for i, c in enumerate(ladder):  # a plain ladder: in order, until a step is worse
+                fitted.append(fit({"init_D": c, **extra}))
+                if i and fitted[-1][1] > fitted[-2][1]:
+                    break
+    chosen = set()
+    for bound in (1e9, sorted(a for *_, a in fitted)[2], -1.0):  # all, some, none within
         monkeypatch.setattr(lwpr_module, "DATA_MAX_ACTIVE", bound)
-        within = [f for f in fitted if f[2] <= bound]
-        want = min(within, key=lambda f: f[1]) if within else min(fitted, key=lambda f: f[2])
+        entries = list(fitted)
+        rls_within = [f for f in fitted if "regression" in f[0] and f[2] <= bound]
+        if rls_within:
+            at = min(rls_within, key=lambda f: f[1])[0]["init_D"]
+            entries += [fit({"init_D": at, "regression": "rls", "init_S2": r})
+                        for r in DATA_RLS_RIDGES[1:]]  # fmt: skip
+        within = [f for f in entries if f[2] <= bound]
+        want = min(within, key=lambda f: f[1]) if within else min(entries, key=lambda f: f[2])
         settings = data_settings(X, Y, seed=0)
-        np.testing.assert_allclose(settings["init_D"], want[0], rtol=1e-12)
-        assert set(settings) == {"init_D", *base}
+        np.testing.assert_allclose(settings.pop("init_D"), want[0].pop("init_D"), rtol=1e-12)
+        assert {k: settings[k] for k in set(settings) - set(base)} == want[0]
         assert settings["init_alpha"] == 0.01
         np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
+        chosen.add(want[0].get("regression", "pls"))
+    assert chosen == {"pls", "rls"}  # the bounds reach both kinds of field
 
 
 def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch):

@@ -26,7 +26,9 @@ from interrobot.storage import NPZ_CHECKSUM, npz_checksum
 
 FILE_FORMAT = "interrobot-lwpr"
 # 2: rf_vec gained the H and R traces of the full metric gradient, fprm the dist_gradient slot.
-FILE_VERSION = 2
+# 3: fprm gained the regression slot (and params "regression"); version-2 files load as "pls".
+FILE_VERSION = 3
+OLDEST_VERSION = 2
 CHECKSUM_KEY = "sha256"  # optional (files written before it was added have none)
 
 FLOAT_STATE = ("gstat", "rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc")
@@ -173,6 +175,11 @@ def _check(
             raise _Bad(CHECKSUM_KEY, "not a 0-d string")
         if str(stored) != checksum(arrays):
             raise _Bad(CHECKSUM_KEY, "does not match the content (the file was changed)")
+    if meta["version"] == 2:  # before the regression setting: PLS
+        if isinstance(meta["params"], dict) and "regression" not in meta["params"]:
+            meta["params"]["regression"] = "pls"
+        if arrays["fprm"].shape == (K.NFPRM - 1,) and arrays["fprm"].dtype == np.float64:
+            arrays["fprm"] = np.append(arrays["fprm"], float(K.PLS))
     n, n_out = meta["n_features_in"], meta["n_outputs"]
     # The counts in meta_json are wrong if two arrays agree with each other against them.
     c, n_in, n_o = arrays["rf_c"], arrays["norm_in"].shape, arrays["norm_out"].shape
@@ -241,11 +248,13 @@ def _check_meta(a: np.ndarray) -> dict[str, Any]:
         raise _Bad("meta_json", f"not JSON: {_one_line(exc)}") from None
     if not isinstance(meta, dict):
         raise _Bad("meta_json", f"expected a JSON object, got {type(meta).__name__}")
-    if meta.get("format") != FILE_FORMAT or meta.get("version") != FILE_VERSION:
+    version = meta.get("version")
+    known = type(version) is int and OLDEST_VERSION <= version <= FILE_VERSION
+    if meta.get("format") != FILE_FORMAT or not known:
         raise _Bad(
             "meta_json",
-            f"format {meta.get('format')!r} version {meta.get('version')!r}, "
-            f"expected {FILE_FORMAT!r} version {FILE_VERSION}",
+            f"format {meta.get('format')!r} version {version!r}, "
+            f"expected {FILE_FORMAT!r} version {OLDEST_VERSION} to {FILE_VERSION}",
         )
     if set(meta) != META_KEYS:
         raise _Bad("meta_json", f"unexpected or missing keys {sorted(set(meta) ^ META_KEYS)}")
@@ -276,6 +285,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         (K.F_META, "meta"),
         (K.F_KERNEL, "kernel"),
         (K.F_DIST_GRAD, "dist_gradient"),
+        (K.F_REGRESSION, "regression"),
     ):
         if fprm[slot] not in (0.0, 1.0):
             raise _Bad("fprm", f"{name} (slot {slot}) must be 0 or 1; got {float(fprm[slot])!r}")
@@ -293,6 +303,8 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         update_D=bool(fprm[K.F_UPDATE_D]),
         meta=bool(fprm[K.F_META]),
         kernel=KERNEL_NAMES[int(fprm[K.F_KERNEL])],
+        dist_gradient="full" if fprm[K.F_DIST_GRAD] == K.GRAD_FULL else "leading",
+        regression="rls" if fprm[K.F_REGRESSION] == K.RLS else "pls",
         norm_in=arrays["norm_in"],
         norm_out=arrays["norm_out"],
         init_D=arrays["init_D"],
@@ -327,6 +339,8 @@ def _check_state(arrays: dict[str, np.ndarray], n: int, cap: int) -> None:
     rf_int = arrays["rf_int"][used]
     if ((rf_int[:, K.NREG] < 1) | (rf_int[:, K.NREG] > n)).any():
         raise _Bad("rf_int", f"number of projections must be in [1, {n}] for every RF in use")
+    if arrays["fprm"][K.F_REGRESSION] == K.RLS and (rf_int[:, K.NREG] != 1).any():
+        raise _Bad("rf_int", "an rls RF has one regression (projection count 1)")
     if not np.isin(rf_int[:, K.TRUST], (0, 1)).all():
         raise _Bad("rf_int", "trustworthy flag must be 0 or 1")
     rf_M = arrays["rf_M"][used]

@@ -27,14 +27,14 @@ D_ = 0  # distance metric D = MᵀM
 ALPHA = 1  # learning rates of the elements of M
 LOGA = 2  # log(ALPHA), the variable the meta (delta-bar-delta) rule adapts
 HMETA = 3  # meta: decaying trace of recent steps of M
-U_ = 4  # row r: unit projection direction of projection r
+U_ = 4  # row r: unit projection direction of projection r (rls: the inverse covariance, below)
 SXY = 5  # row r: forgetting sum of w * target_r * xres_r (U_ is its direction)
 P_ = 6  # row r: regression of xres_r on s_r (deflation vector), SSX / SSS2
 SSX = 7  # row r: forgetting sum of w * s_r * xres_r
 NMAT = 8
 
 # Slots of rf_vec: (n,) vectors; per-projection entries are indexed by r.
-BETA = 0  # regression coefficient of projection r
+BETA = 0  # regression coefficient of projection r (rls: of input r)
 MEANX = 1  # weighted input mean (the local origin of the linear model)
 VARX = 2  # weighted input variance
 SSS2 = 3  # forgetting sum of w * s_r^2
@@ -56,7 +56,7 @@ SUME2 = 1  # forgetting sum of w * e^2, the training residual after the update
 NSC = 2
 
 # Slots of rf_int.
-NREG = 0  # number of PLS projections in use
+NREG = 0  # number of PLS projections in use (rls: 1)
 TRUST = 1  # 1 once the RF has seen more than 2 * n samples
 NINT = 2
 
@@ -75,13 +75,26 @@ F_UPDATE_D = 10  # 0/1
 F_META = 11  # 0/1
 F_KERNEL = 12  # 0 Gaussian, 1 BiSquare
 F_DIST_GRAD = 13  # metric gradient: 0 leading term, 1 full (H and R terms)
-NFPRM = 14
+F_REGRESSION = 14  # local regression: 0 incremental PLS, 1 recursive least squares (rls)
+NFPRM = 15
 
 GAUSSIAN = 0
 BISQUARE = 1
 
 GRAD_LEADING = 0
 GRAD_FULL = 1
+
+PLS = 0
+RLS = 1
+
+# With regression "rls" an RF fits all n inputs at once by exponentially weighted recursive least
+# squares (the local model of RFWR, Schaal & Atkeson 1998) instead of PLS projections. It keeps
+# the same weighted means (MEANX, BETA0) and error sums of its one "projection" r = 0 (SUMW,
+# NDATA, SECV2, LAM, SUME2); rf_mat[U_] holds the inverse P = C⁻¹ of the weighted input
+# covariance about the mean, C = init_S2·I (a ridge prior forgetting decays, as it decays PLS's
+# init_S2) + Σ λ-discounted w (x − m)(x − m)ᵀ, and rf_vec[BETA] the coefficients β = P Σ w (x − m)
+# (y − ȳ). Each sample is an exact rank-one update (_rls_step), O(n²): the model after N samples
+# is the weighted ridge regression on them, where PLS needs several passes to converge.
 
 # Every kernel is compiled without NRT reference counting (numba's _nrt=False): they allocate
 # nothing and only index caller-owned arrays, and with counting on, each pass of an array to a
@@ -198,6 +211,11 @@ def _init_rf(o, k, xn, yn, M0, D0, A0, fprm, rf_c, rf_M, rf_md, rf_mat, rf_vec, 
     # Two projections to start with (the add test compares the last two), one if n == 1.
     rf_int[o, k, NREG] = 2 if n >= 2 else 1
     rf_int[o, k, TRUST] = 0
+    if fprm[F_REGRESSION] > 0.5:
+        inv_s2 = 1.0 / fprm[F_INIT_S2]
+        for i in range(n):
+            mat[U_, i, i] = inv_s2
+        rf_int[o, k, NREG] = 1
 
 
 # Rows of the workspace ws, (workspace_rows(n), n), owned by the caller.
@@ -555,9 +573,54 @@ def _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, r
 
 
 @_jit_inline
+def _rls_step(o, k, w, w_old, yres, rf_mat, rf_vec, rf_sc, ws):
+    """RF k's recursive least squares step (regression "rls") with (x, y) at activation w, after
+    the means took the sample: z = x − m_new (ws[W_Z]) and yres = y − ȳ_new. With w_old the
+    discounted weight before, d = x − m_old = g z and y − ȳ_old = g yres, g = (w_old + w) /
+    w_old, and the covariance gains a d dᵀ, a = w w_old / (w_old + w) (the weighted Welford
+    step). Sherman-Morrison with u = P d, δ = λ + a dᵀu: P ← (P − a u uᵀ / δ) / λ and β ← β +
+    a u e_cv g / δ, where e_cv = yres − zᵀβ is the residual before the update (leave-one-out);
+    the residual after it is e_cv λ / δ. Updates the error sums and counts of slot r = 0 and
+    returns the sample's leverage w zᵀP_new z = w dᵀu / (δ g²)."""
+    n = ws.shape[1]
+    lam = rf_vec[o, k, LAM, 0]
+    g = (w_old + w) / w_old
+    a = w * w_old / (w_old + w)
+    pred = 0.0
+    dpd = 0.0
+    for i in range(n):
+        pred += rf_vec[o, k, BETA, i] * ws[W_Z, i]
+        acc = 0.0
+        for j in range(n):
+            acc += rf_mat[o, k, U_, i, j] * ws[W_Z, j]
+        ws[W_S, i] = g * acc  # u = P d
+        dpd += ws[W_Z, i] * acc
+    dpd *= g * g
+    e_cv = yres - pred
+    delta = lam + a * dpd
+    step = a * e_cv * g / delta
+    c = a / delta
+    inv_lam = 1.0 / lam
+    for i in range(n):
+        ui = ws[W_S, i]
+        rf_vec[o, k, BETA, i] += step * ui
+        for j in range(n):
+            # c (u_i u_j): P stays exactly symmetric
+            rf_mat[o, k, U_, i, j] = (rf_mat[o, k, U_, i, j] - c * (ui * ws[W_S, j])) * inv_lam
+    e = e_cv * lam / delta
+    ws[W_ECV, 0] = e_cv
+    rf_vec[o, k, SUMW, 0] = lam * rf_vec[o, k, SUMW, 0] + w
+    rf_vec[o, k, NDATA, 0] = lam * rf_vec[o, k, NDATA, 0] + 1.0
+    rf_vec[o, k, SECV2, 0] = lam * rf_vec[o, k, SECV2, 0] + w * e_cv * e_cv
+    rf_sc[o, k, SUME2] = lam * rf_sc[o, k, SUME2] + w * e * e
+    return w * dpd / (delta * g * g)
+
+
+@_jit_inline
 def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int, ws):
-    """Incorporate (xn, yn) with activation w into RF k of output o: one incremental PLS step,
-    the distance-metric step, the forgetting schedule and possibly a new projection."""
+    """Incorporate (xn, yn) with activation w into RF k of output o: one incremental PLS step
+    (or one recursive least squares step, regression "rls"), the distance-metric step, the
+    forgetting schedule and possibly a new projection (PLS only)."""
     n = xn.shape[0]
     nreg = rf_int[o, k, NREG]
 
@@ -574,72 +637,79 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
     rf_sc[o, k, BETA0] = beta0
     yres = yn - beta0
 
-    # 2. Project with the model as it was: its prediction errors are leave-one-out residuals,
-    #    and the residual after projection r-1 is the regression target of projection r.
-    for i in range(n):
-        ws[W_XRES, i] = ws[W_Z, i]
-    acc = 0.0
-    for r in range(nreg):
-        sr = 0.0
-        for i in range(n):
-            sr += rf_mat[o, k, U_, r, i] * ws[W_XRES + r, i]
-        ws[W_S, r] = sr
-        if r + 1 < nreg:
-            for i in range(n):
-                ws[W_XRES + r + 1, i] = ws[W_XRES + r, i] - sr * rf_mat[o, k, P_, r, i]
-        ws[W_TGT, r] = yres - acc
-        acc += rf_vec[o, k, BETA, r] * sr
-        ws[W_ECV, r] = yres - acc
-
-    # 3. One step of incremental weighted PLS, every statistic forgetting with its own lambda.
-    full = int(fprm[F_DIST_GRAD]) == GRAD_FULL
-    e = 0.0
-    for r in range(nreg):
-        lr = rf_vec[o, k, LAM, r]
-        sr = ws[W_S, r]
-        tr = ws[W_TGT, r]
-        nrm = 0.0
-        for i in range(n):
-            v = lr * rf_mat[o, k, SXY, r, i] + w * tr * ws[W_XRES + r, i]
-            rf_mat[o, k, SXY, r, i] = v
-            nrm += v * v
-        if nrm > 0.0:
-            inv = 1.0 / math.sqrt(nrm)
-            for i in range(n):
-                rf_mat[o, k, U_, r, i] = rf_mat[o, k, SXY, r, i] * inv
-        ss = lr * rf_vec[o, k, SSS2, r] + w * sr * sr
-        rf_vec[o, k, SSS2, r] = ss
-        sy = lr * rf_vec[o, k, SSY, r] + w * sr * tr
-        rf_vec[o, k, SSY, r] = sy
-        inv_ss = 1.0 / ss
-        for i in range(n):
-            v = lr * rf_mat[o, k, SSX, r, i] + w * sr * ws[W_XRES + r, i]
-            rf_mat[o, k, SSX, r, i] = v
-            rf_mat[o, k, P_, r, i] = v * inv_ss
-        b = sy * inv_ss
-        rf_vec[o, k, BETA, r] = b
-        e = tr - b * sr  # training residual after projection r, updated model
-        rf_vec[o, k, SUMW, r] = lr * rf_vec[o, k, SUMW, r] + w
-        rf_vec[o, k, NDATA, r] = lr * rf_vec[o, k, NDATA, r] + 1.0
-        if not full:
-            ecv = ws[W_ECV, r]
-            rf_vec[o, k, SECV2, r] = lr * rf_vec[o, k, SECV2, r] + w * ecv * ecv
-    last = nreg - 1
-    if not full:
-        sum_e2 = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
-        rf_sc[o, k, SUME2] = sum_e2
-    else:
-        # The reference library's error statistics: the residual under the updated model, and
-        # both sums only once the RF has seen enough data (its first residuals are junk, and
-        # counted from the start they held the step scale tm and E / W wrong for long).
-        e = _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws)
-        if rf_vec[o, k, NDATA, 0] * (1.0 - rf_vec[o, k, LAM, 0]) > 0.1:
-            for r in range(nreg):
-                ecv = ws[W_ECV, r]
-                v = rf_vec[o, k, LAM, r] * rf_vec[o, k, SECV2, r] + w * ecv * ecv
-                rf_vec[o, k, SECV2, r] = v
-            rf_sc[o, k, SUME2] = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
+    rls = fprm[F_REGRESSION] > 0.5
+    h_rls = 0.0
+    if rls:
+        h_rls = _rls_step(o, k, w, w_old, yres, rf_mat, rf_vec, rf_sc, ws)
         sum_e2 = rf_sc[o, k, SUME2]
+        last = 0
+    else:
+        # 2. Project with the model as it was: its prediction errors are leave-one-out residuals,
+        #    and the residual after projection r-1 is the regression target of projection r.
+        for i in range(n):
+            ws[W_XRES, i] = ws[W_Z, i]
+        acc = 0.0
+        for r in range(nreg):
+            sr = 0.0
+            for i in range(n):
+                sr += rf_mat[o, k, U_, r, i] * ws[W_XRES + r, i]
+            ws[W_S, r] = sr
+            if r + 1 < nreg:
+                for i in range(n):
+                    ws[W_XRES + r + 1, i] = ws[W_XRES + r, i] - sr * rf_mat[o, k, P_, r, i]
+            ws[W_TGT, r] = yres - acc
+            acc += rf_vec[o, k, BETA, r] * sr
+            ws[W_ECV, r] = yres - acc
+
+        # 3. One step of incremental weighted PLS, every statistic forgetting with its own lambda.
+        full = int(fprm[F_DIST_GRAD]) == GRAD_FULL
+        e = 0.0
+        for r in range(nreg):
+            lr = rf_vec[o, k, LAM, r]
+            sr = ws[W_S, r]
+            tr = ws[W_TGT, r]
+            nrm = 0.0
+            for i in range(n):
+                v = lr * rf_mat[o, k, SXY, r, i] + w * tr * ws[W_XRES + r, i]
+                rf_mat[o, k, SXY, r, i] = v
+                nrm += v * v
+            if nrm > 0.0:
+                inv = 1.0 / math.sqrt(nrm)
+                for i in range(n):
+                    rf_mat[o, k, U_, r, i] = rf_mat[o, k, SXY, r, i] * inv
+            ss = lr * rf_vec[o, k, SSS2, r] + w * sr * sr
+            rf_vec[o, k, SSS2, r] = ss
+            sy = lr * rf_vec[o, k, SSY, r] + w * sr * tr
+            rf_vec[o, k, SSY, r] = sy
+            inv_ss = 1.0 / ss
+            for i in range(n):
+                v = lr * rf_mat[o, k, SSX, r, i] + w * sr * ws[W_XRES + r, i]
+                rf_mat[o, k, SSX, r, i] = v
+                rf_mat[o, k, P_, r, i] = v * inv_ss
+            b = sy * inv_ss
+            rf_vec[o, k, BETA, r] = b
+            e = tr - b * sr  # training residual after projection r, updated model
+            rf_vec[o, k, SUMW, r] = lr * rf_vec[o, k, SUMW, r] + w
+            rf_vec[o, k, NDATA, r] = lr * rf_vec[o, k, NDATA, r] + 1.0
+            if not full:
+                ecv = ws[W_ECV, r]
+                rf_vec[o, k, SECV2, r] = lr * rf_vec[o, k, SECV2, r] + w * ecv * ecv
+        last = nreg - 1
+        if not full:
+            sum_e2 = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
+            rf_sc[o, k, SUME2] = sum_e2
+        else:
+            # The reference library's error statistics: the residual under the updated model, and
+            # both sums only once the RF has seen enough data (its first residuals are junk, and
+            # counted from the start they held the step scale tm and E / W wrong for long).
+            e = _residual_updated(o, k, yres, nreg, rf_mat, rf_vec, ws)
+            if rf_vec[o, k, NDATA, 0] * (1.0 - rf_vec[o, k, LAM, 0]) > 0.1:
+                for r in range(nreg):
+                    ecv = ws[W_ECV, r]
+                    v = rf_vec[o, k, LAM, r] * rf_vec[o, k, SECV2, r] + w * ecv * ecv
+                    rf_vec[o, k, SECV2, r] = v
+                rf_sc[o, k, SUME2] = rf_vec[o, k, LAM, last] * rf_sc[o, k, SUME2] + w * e * e
+            sum_e2 = rf_sc[o, k, SUME2]
     if rf_vec[o, k, NDATA, 0] > 2.0 * n:
         rf_int[o, k, TRUST] = 1
 
@@ -651,11 +721,14 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
     if fprm[F_UPDATE_D] > 0.5 and int(fprm[F_DIST_GRAD]) == GRAD_FULL:
         _metric_full(o, k, w, q, dx, e, sum_e2, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_int, ws)
     elif fprm[F_UPDATE_D] > 0.5:
-        h = 0.0  # leverage of this sample in the updated univariate regressions
-        for r in range(nreg):
-            sr = ws[W_S, r]
-            h += sr * sr / rf_vec[o, k, SSS2, r]
-        h *= w
+        if rls:
+            h = h_rls
+        else:
+            h = 0.0  # leverage of this sample in the updated univariate regressions
+            for r in range(nreg):
+                sr = ws[W_S, r]
+                h += sr * sr / rf_vec[o, k, SSS2, r]
+            h *= w
         if h < 1.0:  # else the leave-one-out residual is undefined
             e_cv = ws[W_ECV, last]
             E = rf_vec[o, k, SECV2, last]
@@ -688,7 +761,7 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
 
     # 6. Another projection when the last one still cut the cross-validation error by more than
     #    add_threshold and has seen enough data. Its rows are still in their initial state.
-    if nreg < n and rf_vec[o, k, NDATA, last] > 2.0 * n:
+    if not rls and nreg < n and rf_vec[o, k, NDATA, last] > 2.0 * n:
         mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last]
         mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1]
         if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
@@ -716,10 +789,11 @@ def _copy_rf(o, src, dst, rf_c, rf_M, rf_md, rf_mat, rf_vec, rf_sc, rf_int):
 
 
 @_jit
-def discount(factor, n_rf, rf_mat, rf_vec, rf_sc):
+def discount(factor, rls, n_rf, rf_mat, rf_vec, rf_sc):
     """Multiply every sum that forgetting decays by factor, in every RF of every output: what one
     forgetting step with lambda = factor does, without a new sample. Ratios of these sums (beta,
-    P, U, means, variances) and the RFs' shapes are unchanged."""
+    P, U, means, variances) and the RFs' shapes are unchanged; an rls RF's covariance decays, so
+    its inverse grows by 1 / factor."""
     n = rf_vec.shape[3]
     for o in range(n_rf.shape[0]):
         for k in range(n_rf[o]):
@@ -729,6 +803,8 @@ def discount(factor, n_rf, rf_mat, rf_vec, rf_sc):
                 for i in range(n):
                     rf_mat[o, k, SXY, r, i] *= factor
                     rf_mat[o, k, SSX, r, i] *= factor
+                    if rls:
+                        rf_mat[o, k, U_, r, i] /= factor
             rf_sc[o, k, SUME2] *= factor
 
 
@@ -969,13 +1045,29 @@ def partial_fit_batch(
 
 
 @_jit_inline
-def _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws):
+def _local_prediction(o, k, xn, w, rls, want_var, rf_mat, rf_vec, rf_sc, rf_int, ws):
     """RF k's linear prediction at xn and its predictive variance there (a separate, not inlined
-    function: inlined, it slowed the scan over far RFs in the caller's loop)."""
+    function: inlined, it slowed the scan over far RFs in the caller's loop). An rls RF's
+    variance, O(n²), is only computed ``want_var`` (else 0)."""
     n = xn.shape[0]
     nreg = rf_int[o, k, NREG]
     for j in range(n):
         ws[W_Z, j] = xn[j] - rf_vec[o, k, MEANX, j]
+    if rls:
+        yk = rf_sc[o, k, BETA0]
+        lev = 0.0
+        for i in range(n):
+            zi = ws[W_Z, i]
+            yk += rf_vec[o, k, BETA, i] * zi
+            if want_var:
+                acc = 0.0
+                for j in range(n):
+                    acc += rf_mat[o, k, U_, i, j] * ws[W_Z, j]
+                lev += zi * acc
+        if not want_var:
+            return yk, 0.0
+        mse = rf_vec[o, k, SECV2, 0] / rf_vec[o, k, SUMW, 0]
+        return yk, mse * (1.0 + w * lev)
     _project(rf_mat, o, k, ws[W_Z], nreg, ws[W_XRES : W_XRES + n], ws[W_S])
     yk = rf_sc[o, k, BETA0]
     lev = 0.0
@@ -1014,13 +1106,15 @@ def predict_batch(
 ):
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
-    of the local predictions with local variances mse_cv_k * (1 + w_k * sum_r s_r^2 / SS_r).
+    of the local predictions with local variances mse_cv_k * (1 + w_k * sum_r s_r^2 / SS_r) (rls:
+    1 + w_k zᵀPz).
     Returns 0, or BAD_X (and writes nothing) if X has a non-finite value. `cached`: scan through
     the candidate cache where the cutoff allows (not below the update's activation floor)."""
     N, n = X.shape
     n_out = n_rf.shape[0]
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
+    rls = fprm[F_REGRESSION] > 0.5
     q_stop = _q_limit(cutoff, kernel) if cutoff > 0.0 else np.inf
     dx = ws[W_DX]
     xn = ws[W_XN]
@@ -1064,7 +1158,9 @@ def predict_batch(
             for a in range(n_act):
                 k = int(act[a, 0])
                 w = act[a, 2]
-                yk, var_k = _local_prediction(o, k, xn, w, rf_mat, rf_vec, rf_sc, rf_int, ws)
+                yk, var_k = _local_prediction(
+                    o, k, xn, w, rls, want_conf, rf_mat, rf_vec, rf_sc, rf_int, ws
+                )
                 if sw == 0.0:
                     shift = yk
                 sw += w

@@ -54,6 +54,7 @@ MAX_SCALE = 1e100
 _F8 = np.dtype(np.float64)
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 _DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
+_REGRESSIONS = {"pls": K.PLS, "rls": K.RLS}
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
 _STATE = (
     "gstat",
@@ -107,6 +108,12 @@ class LWPR(RegressorMixin, BaseEstimator):
             paper's, with the H and R memory traces and the reference library's error
             statistics: better on cross 2D, but late single-trial error spikes in the closed
             loop, docs/lwpr.md). See docs/lwpr.md.
+        regression: Each RF's local linear model: "pls" (the paper's incremental partial least
+            squares, projections added as they pay) or "rls" (all inputs at once by weighted
+            recursive least squares, the local model of RFWR, Schaal & Atkeson 1998: exact after
+            each sample, where PLS needs passes to converge, at O(n²) per update instead of
+            O(R n); ``init_S2`` is then its ridge prior, so set it, e.g. 0.01, rather than PLS's
+            1e-10). Needs dist_gradient "leading" (the full gradient's traces are PLS's).
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -151,6 +158,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         "norm_out": [Interval(Real, 0, None, closed="neither"), "array-like"],
         "kernel": [StrOptions(set(_KERNELS), ignore_case=True)],
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
+        "regression": [StrOptions(set(_REGRESSIONS))],
     }
 
     def __init__(
@@ -174,6 +182,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         norm_out: Any = 1.0,
         kernel: str = "gaussian",
         dist_gradient: str = "leading",
+        regression: str = "pls",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -193,6 +202,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self.norm_out = norm_out
         self.kernel = kernel
         self.dist_gradient = dist_gradient
+        self.regression = regression
 
     # ------------------------------------------------------------------ training
 
@@ -365,7 +375,8 @@ class LWPR(RegressorMixin, BaseEstimator):
             raise InvalidParameterError(msg) from None
         if not 0.0 < f <= 1.0:
             raise InvalidParameterError(f"factor must be in (0, 1]; got {factor!r}")
-        K.discount(f, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
+        rls = self._s_fprm[K.F_REGRESSION] > 0.5
+        K.discount(f, rls, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
         return self
 
     # ---------------------------------------------------------------- prediction
@@ -432,6 +443,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         n = self.n_features_in_
         xn = X2[0] / self._s_norm_in
         gaussian = int(self._s_fprm[K.F_KERNEL]) == K.GAUSSIAN
+        rls = self._s_fprm[K.F_REGRESSION] > 0.5
         J = np.zeros((self.n_outputs_, n))
         for o in range(self.n_outputs_):
             sw, sy = 0.0, 0.0
@@ -457,6 +469,8 @@ class LWPR(RegressorMixin, BaseEstimator):
                 dz = np.eye(n)  # ∂z_r/∂x, rows: components of z_r
                 yk = self._s_rf_sc[o, k, K.BETA0]
                 dyk = np.zeros(n)
+                if rls:  # one linear model on all inputs
+                    yk, dyk, R = yk + vec[K.BETA] @ z, vec[K.BETA].copy(), 0
                 for r in range(R):
                     u, p = mat[K.U_, r], mat[K.P_, r]
                     s_r = u @ z
@@ -506,7 +520,9 @@ class LWPR(RegressorMixin, BaseEstimator):
         """Copies of the RFs of one output, in normalised units, for inspection and tests.
 
         Keys: c, D, M, alpha, nreg, trustworthy, beta0, beta (nreg,), mean_x, var_x, U, P
-        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam, H, R (nreg,), sum_e2.
+        (nreg, n), SS, SY, sum_w, n_data, sum_e_cv2, lam, H, R (nreg,), sum_e2. With regression
+        "rls", nreg is 1, beta (n,) holds the coefficients of all inputs and inv_cov (n, n) the
+        inverse of the weighted input covariance (with its ridge) in place of U and P.
         """
         self._check_fitted()
         if not 0 <= output < self.n_outputs_:
@@ -518,31 +534,33 @@ class LWPR(RegressorMixin, BaseEstimator):
             mat = self._s_rf_mat[output, k]
             vec = self._s_rf_vec[output, k]
             R = int(self._s_rf_int[output, k, K.NREG])
-            out.append(
-                dict(
-                    c=self._s_rf_c[output, k].copy(),
-                    M=self._s_rf_M[output, k].copy(),
-                    D=mat[K.D_].copy(),
-                    alpha=mat[K.ALPHA].copy(),
-                    nreg=R,
-                    trustworthy=bool(self._s_rf_int[output, k, K.TRUST]),
-                    beta0=float(self._s_rf_sc[output, k, K.BETA0]),
-                    sum_e2=float(self._s_rf_sc[output, k, K.SUME2]),
-                    beta=vec[K.BETA, :R].copy(),
-                    mean_x=vec[K.MEANX].copy(),
-                    var_x=vec[K.VARX].copy(),
-                    U=mat[K.U_, :R].copy(),
-                    P=mat[K.P_, :R].copy(),
-                    SS=vec[K.SSS2, :R].copy(),
-                    SY=vec[K.SSY, :R].copy(),
-                    sum_w=vec[K.SUMW, :R].copy(),
-                    n_data=vec[K.NDATA, :R].copy(),
-                    sum_e_cv2=vec[K.SECV2, :R].copy(),
-                    lam=vec[K.LAM, :R].copy(),
-                    H=vec[K.HTR, :R].copy(),
-                    R=vec[K.RTR, :R].copy(),
-                )
+            rf = dict(
+                c=self._s_rf_c[output, k].copy(),
+                M=self._s_rf_M[output, k].copy(),
+                D=mat[K.D_].copy(),
+                alpha=mat[K.ALPHA].copy(),
+                nreg=R,
+                trustworthy=bool(self._s_rf_int[output, k, K.TRUST]),
+                beta0=float(self._s_rf_sc[output, k, K.BETA0]),
+                sum_e2=float(self._s_rf_sc[output, k, K.SUME2]),
+                beta=vec[K.BETA, :R].copy(),
+                mean_x=vec[K.MEANX].copy(),
+                var_x=vec[K.VARX].copy(),
+                U=mat[K.U_, :R].copy(),
+                P=mat[K.P_, :R].copy(),
+                SS=vec[K.SSS2, :R].copy(),
+                SY=vec[K.SSY, :R].copy(),
+                sum_w=vec[K.SUMW, :R].copy(),
+                n_data=vec[K.NDATA, :R].copy(),
+                sum_e_cv2=vec[K.SECV2, :R].copy(),
+                lam=vec[K.LAM, :R].copy(),
+                H=vec[K.HTR, :R].copy(),
+                R=vec[K.RTR, :R].copy(),
             )
+            if self._s_fprm[K.F_REGRESSION] > 0.5:
+                del rf["U"], rf["P"]
+                rf["beta"], rf["inv_cov"] = vec[K.BETA].copy(), mat[K.U_].copy()
+            out.append(rf)
         return out
 
     # ------------------------------------------------------------ save and load
@@ -669,6 +687,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         fprm[K.F_META] = float(p["meta"])
         fprm[K.F_KERNEL] = float(_KERNELS[p["kernel"]])
         fprm[K.F_DIST_GRAD] = float(_DIST_GRADIENTS[self.dist_gradient])
+        fprm[K.F_REGRESSION] = float(_REGRESSIONS[p["regression"]])
         self._s_fprm = fprm
         self._s_init_D = p["init_D"]
         self._s_init_M = np.ascontiguousarray(np.linalg.cholesky(p["init_D"]).T)
@@ -874,10 +893,17 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     """Every hyper-parameter checked against ``LWPR._parameter_constraints`` (a missing one
     is at its default), then the arrays against the data's ``n`` inputs and ``n_out`` outputs;
     returns them converted, arrays in their final shape."""
-    validate_params(LWPR(**params))
+    model = LWPR(**params)
+    validate_params(model)
     p: dict[str, Any] = {k: float(params[k]) for k in _SCALARS}
     p.update({k: bool(params[k]) for k in _FLAGS})
     p["kernel"] = params["kernel"].lower()
+    p["regression"] = model.regression
+    if model.regression == "rls" and model.dist_gradient != "leading":
+        raise InvalidParameterError(
+            "regression='rls' needs dist_gradient='leading' (the full gradient's traces are "
+            f"the PLS projections'); got dist_gradient={model.dist_gradient!r}"
+        )
     p["norm_in"] = _positive_vector(params, "norm_in", n, "one scale per input")
     p["norm_out"] = _positive_vector(params, "norm_out", n_out, "one scale per output")
 
@@ -990,13 +1016,25 @@ DATA_MAX_ACTIVE = 900
 #: 0.55-1.1 µs a field, so at most 0.13; counted as 0.25.
 EXTRA_PROJECTION_COST = 0.25
 
+#: What a recursive least squares field's update (``regression="rls"``, O(n²)) costs at 21
+#: inputs, in fields of 2 projections: measured 1.24 µs a field against 0.75-0.84 µs for PLS's
+#: (SL SARCOS, fields of init_D 0.25 shaped, about 1 880 active a row; docs/offline.md), 1.5-1.7;
+#: counted as 2, and as growing with n² elsewhere (never below 1).
+RLS_FIELD_COST = 2.0
+
+
+def rls_field_cost(n_in: int) -> float:
+    """An rls field's update cost at ``n_in`` inputs, in fields of 2 projections."""
+    return max(1.0, RLS_FIELD_COST * (n_in / 21.0) ** 2)
+
 
 def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
     """Mean cost of the receptive-field updates at most ``rows`` evenly spaced rows of X make,
     in fields of 2 projections: each field (all outputs together) a row activates above the
     update's floor (w > 0.001) counts 1, plus :data:`EXTRA_PROJECTION_COST` for each projection
-    it has beyond 2."""
+    it has beyond 2; with ``regression="rls"``, :func:`rls_field_cost`."""
     Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
+    rls = model._s_fprm[K.F_REGRESSION] == K.RLS
     total = 0.0
     for o in range(model.n_outputs_):
         rfs = model.receptive_fields(o)
@@ -1005,7 +1043,10 @@ def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
         dx = Xn[:, None, :] - np.array([rf["c"] for rf in rfs])[None]
         D = np.array([np.asarray(rf["D"]) for rf in rfs])
         q = np.einsum("rki,kij,rkj->rk", dx, D, dx) if D.ndim == 3 else (dx**2 * D).sum(-1)
-        cost = 1.0 + EXTRA_PROJECTION_COST * (np.array([rf["nreg"] for rf in rfs]) - 2)
+        if rls:
+            cost = np.full(len(rfs), rls_field_cost(model.n_features_in_))
+        else:
+            cost = 1.0 + EXTRA_PROJECTION_COST * (np.array([rf["nreg"] for rf in rfs]) - 2)
         total += float(((_activation(q, model.kernel) > K.W_ACTIVE) * cost).sum(axis=1).mean())
     return total
 
@@ -1018,35 +1059,60 @@ def _activation(q: np.ndarray, kernel: str) -> np.ndarray:
     return np.where(q < 4.0, (1.0 - 0.25 * q) ** 2, 0.0)
 
 
+#: Ridge priors (``init_S2``) of recursive least squares fields the data-set rule tries: the
+#: first along the init_D ladders, the others at the best rls init_D found.
+DATA_RLS_RIDGES = (1e-2, 1e-3, 1e-1, 1.0)
+
+
 def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     """LWPR's settings for a recorded data set (``interrobot offline``; docs/offline.md).
 
-    Inputs and outputs are scaled by their training-set standard deviations. init_D is chosen
-    by :func:`~interrobot.learners.base.validation_scores` along two ladders of
-    :data:`DATA_INIT_D` (one pass over the fit rows; each ladder stops at its first step that
-    validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
-    learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales ℓᵢ
-    on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as wide as
-    round ones on average, wider along the inputs the torques vary slowly with. Of the steps
-    fitted, those whose updates of a validation row cost at most :data:`DATA_MAX_ACTIVE`
-    fields of 2 projections (:func:`active_cost`) compete, and the best score wins (a tie: the
-    earlier, round first); when none is within the bound, the one costing least. init_alpha is
-    the automatic setting's 0.01; the other settings are the class defaults (why not
-    regularised projections: docs/offline.md).
+    Inputs and outputs are scaled by their training-set standard deviations. Candidates are
+    scored by :func:`~interrobot.learners.base.validation_scores` (one pass over the fit rows):
+
+    1. init_D along two ladders of :data:`DATA_INIT_D` (each stops at its first step that
+       validates worse than the one before): round fields, ``d``·I, and fields shaped by the GP
+       learners' kernel (:func:`~interrobot.learners.rff.data_kernel`, its ML-II length scales
+       ℓᵢ on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as
+       wide as round ones on average, wider along the inputs the torques vary slowly with; both
+       ladders with the paper's PLS fields, and again with recursive least squares fields
+       (``regression="rls"``) of ridge ``init_S2`` = the first of :data:`DATA_RLS_RIDGES`;
+    2. the other ridges at the best rls init_D of step 1 whose cost is within the bound.
+
+    Of the candidates, those whose updates of a validation row cost at most
+    :data:`DATA_MAX_ACTIVE` fields of 2 projections (:func:`active_cost`) compete and the best
+    score wins (a tie: the earlier, PLS before rls, round before shaped); when none is within
+    the bound, the one costing least. init_alpha is the automatic setting's 0.01; the other
+    settings are the class defaults (why not regularised PLS projections: docs/offline.md).
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
     ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
-    scored = [
-        entry
-        for steps in (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
-        for entry in validation_scores(steps, lambda d: LWPR(init_D=d, **base), X, Y, hyper,
-                                       ladder=True, measure=active_cost)  # fmt: skip
-    ]
-    within = [e for e in scored if e[2] <= DATA_MAX_ACTIVE]
-    best = min(within, key=lambda e: e[1]) if within else min(scored, key=lambda e: e[2])
-    return {"init_D": best[0], **base}
+    ladders = (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
+
+    def scored(models: list[dict], steps, ladder: bool) -> list[tuple[dict, float, float]]:
+        return [
+            ({"init_D": d, **model}, score, cost)
+            for model in models
+            for d, score, cost in validation_scores(
+                steps, lambda d, m=model: LWPR(init_D=d, **m, **base), X, Y, hyper, ladder=ladder,
+                measure=active_cost,
+            )
+        ]  # fmt: skip
+
+    first_rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGES[0]}
+    entries = [e for steps in ladders for e in scored([{}], steps, True)]
+    rls = [e for steps in ladders for e in scored([first_rls], steps, True)]
+    entries += rls
+    rls_within = [e for e in rls if e[2] <= DATA_MAX_ACTIVE]
+    if rls_within:
+        at = min(rls_within, key=lambda e: e[1])[0]["init_D"]
+        others = [{"regression": "rls", "init_S2": r} for r in DATA_RLS_RIDGES[1:]]
+        entries += scored(others, [at], False)
+    within = [e for e in entries if e[2] <= DATA_MAX_ACTIVE]
+    best = min(within, key=lambda e: e[1]) if within else min(entries, key=lambda e: e[2])
+    return {**best[0], **base}
 
 
 def lwpr_settings(spec) -> dict:
