@@ -3,9 +3,10 @@
 LWPR (Vijayakumar, D'Souza & Schaal, Neural Computation 2005) predicts with a normalised,
 activation-weighted mix of local linear models ("receptive fields", RFs). Each RF fits its model
 by incremental weighted partial least squares and adapts the size and shape of its Gaussian (or
-BiSquare) neighbourhood by gradient descent on a leave-one-out cost. RFs are created where no RF
-is active enough and pruned where two overlap too much. Every output dimension has its own,
-independent set of RFs.
+BiSquare) neighbourhood by gradient descent on a leave-one-out cost (with ``regression="rls"``
+each RF fits all inputs by recursive least squares instead, RFWR's local model). RFs are created
+where no RF is active enough and pruned where two overlap too much. Every output dimension has
+its own, independent set of RFs.
 
 The sequential updates run in numba kernels (:mod:`interrobot.learners._lwpr_kernels`), one call per
 batch. The algorithm, the parameters and the file format are documented in ``docs/lwpr.md``.
@@ -375,8 +376,7 @@ class LWPR(RegressorMixin, BaseEstimator):
             raise InvalidParameterError(msg) from None
         if not 0.0 < f <= 1.0:
             raise InvalidParameterError(f"factor must be in (0, 1]; got {factor!r}")
-        rls = self._s_fprm[K.F_REGRESSION] > 0.5
-        K.discount(f, rls, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
+        K.discount(f, self._rls, self._s_n_rf, self._s_rf_mat, self._s_rf_vec, self._s_rf_sc)
         return self
 
     # ---------------------------------------------------------------- prediction
@@ -443,7 +443,6 @@ class LWPR(RegressorMixin, BaseEstimator):
         n = self.n_features_in_
         xn = X2[0] / self._s_norm_in
         gaussian = int(self._s_fprm[K.F_KERNEL]) == K.GAUSSIAN
-        rls = self._s_fprm[K.F_REGRESSION] > 0.5
         J = np.zeros((self.n_outputs_, n))
         for o in range(self.n_outputs_):
             sw, sy = 0.0, 0.0
@@ -469,7 +468,7 @@ class LWPR(RegressorMixin, BaseEstimator):
                 dz = np.eye(n)  # ∂z_r/∂x, rows: components of z_r
                 yk = self._s_rf_sc[o, k, K.BETA0]
                 dyk = np.zeros(n)
-                if rls:  # one linear model on all inputs
+                if self._rls:  # one linear model on all inputs
                     yk, dyk, R = yk + vec[K.BETA] @ z, vec[K.BETA].copy(), 0
                 for r in range(R):
                     u, p = mat[K.U_, r], mat[K.P_, r]
@@ -557,7 +556,7 @@ class LWPR(RegressorMixin, BaseEstimator):
                 H=vec[K.HTR, :R].copy(),
                 R=vec[K.RTR, :R].copy(),
             )
-            if self._s_fprm[K.F_REGRESSION] > 0.5:
+            if self._rls:
                 del rf["U"], rf["P"]
                 rf["beta"], rf["inv_cov"] = vec[K.BETA].copy(), mat[K.U_].copy()
             out.append(rf)
@@ -617,6 +616,11 @@ class LWPR(RegressorMixin, BaseEstimator):
         return model
 
     # ------------------------------------------------------------------ internals
+
+    @property
+    def _rls(self) -> bool:
+        """Whether the fitted model's RFs are recursive least squares ones (its frozen setting)."""
+        return bool(self._s_fprm[K.F_REGRESSION] == K.RLS)
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "n_features_in_"):
@@ -1034,7 +1038,6 @@ def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
     update's floor (w > 0.001) counts 1, plus :data:`EXTRA_PROJECTION_COST` for each projection
     it has beyond 2; with ``regression="rls"``, :func:`rls_field_cost`."""
     Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
-    rls = model._s_fprm[K.F_REGRESSION] == K.RLS
     total = 0.0
     for o in range(model.n_outputs_):
         rfs = model.receptive_fields(o)
@@ -1043,7 +1046,7 @@ def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
         dx = Xn[:, None, :] - np.array([rf["c"] for rf in rfs])[None]
         D = np.array([np.asarray(rf["D"]) for rf in rfs])
         q = np.einsum("rki,kij,rkj->rk", dx, D, dx) if D.ndim == 3 else (dx**2 * D).sum(-1)
-        if rls:
+        if model._rls:
             cost = np.full(len(rfs), rls_field_cost(model.n_features_in_))
         else:
             cost = 1.0 + EXTRA_PROJECTION_COST * (np.array([rf["nreg"] for rf in rfs]) - 2)
