@@ -56,6 +56,10 @@ _F8 = np.dtype(np.float64)
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 _DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 _REGRESSIONS = {"pls": K.PLS, "rls": K.RLS}
+# Smallest init_S2 of rls RFs: their inverse covariance starts at I / init_S2 and each update
+# forms products of two of its columns, which overflow (NaN) from about 1e-150 on and lose all
+# precision long before; PLS's default 1e-10 is still fine.
+RLS_MIN_S2 = 1e-12
 # Learned arrays, in the order of the kernels' arguments; all are saved by save().
 _STATE = (
     "gstat",
@@ -907,6 +911,11 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
         raise InvalidParameterError(
             "regression='rls' needs dist_gradient='leading' (the full gradient's traces are "
             f"the PLS projections'); got dist_gradient={model.dist_gradient!r}"
+        )
+    if model.regression == "rls" and not p["init_S2"] >= RLS_MIN_S2:
+        raise InvalidParameterError(
+            f"regression='rls' needs init_S2 >= {RLS_MIN_S2:g} (its ridge prior: the inverse "
+            f"covariance starts at I / init_S2); got init_S2={p['init_S2']!r}"
         )
     p["norm_in"] = _positive_vector(params, "norm_in", n, "one scale per input")
     p["norm_out"] = _positive_vector(params, "norm_out", n_out, "one scale per output")
