@@ -175,7 +175,7 @@ def test_rls_refuses_the_full_gradient():
     with pytest.raises(InvalidParameterError, match="regression"):
         LWPR(regression="ols").fit(np.zeros((3, 2)), np.zeros(3))
     # An absurd ridge would overflow the inverse covariance (NaN predictions): refused in one line.
-    with pytest.raises(InvalidParameterError, match=r"needs init_S2 >= 1e-12 .* got init_S2=1e-300"):
+    with pytest.raises(InvalidParameterError, match=r"init_S2 >= 1e-12 .* got init_S2=1e-300"):
         LWPR(regression="rls", init_S2=1e-300).fit(np.zeros((3, 2)), np.zeros(3))
     LWPR(init_S2=1e-300).fit(np.zeros((3, 2)), np.zeros(3))  # PLS's sums take it
 

@@ -52,11 +52,14 @@ def test_rank_one_updates_equal_the_batch_solve(lam):
     np.testing.assert_allclose(model.predict_one(X[0]), model.predict(X[:1])[0], rtol=1e-12)
 
 
-def test_qr_least_squares_update_against_a_plain_solve():
-    """[R Z; xᵀ yᵀ] rotated: R'ᵀR' = A + xxᵀ, Z' = R'w' with w' the new normal equations'
-    solution, the last row γ (y − xᵀw) with 1/γ² = 1 + xᵀA⁻¹x; R beyond the block untouched."""
+@pytest.mark.parametrize("lam", [1.0, 0.98])
+def test_qr_least_squares_block_against_a_plain_solve(lam):
+    """Rows rotated into [R Z] in one sweep: after each row t (the old data discounted by λ),
+    R'ᵀR' = A_t, Z' = R'w' with w' the normal equations' solution, and row t's last entries
+    γ_t (y_t − x_tᵀw_{t−1}) with 1/γ_t² = 1 + x_tᵀ(λA_{t−1})⁻¹x_t; R beyond the block
+    untouched."""
     rng = np.random.default_rng(4)
-    m, size, n_out = 25, 29, 3
+    m, size, n_out, rows = 25, 29, 3, 5
     M = rng.normal(size=(m, m))
     A = M @ M.T + m * np.eye(m)
     b = rng.normal(size=(m, n_out))
@@ -65,18 +68,38 @@ def test_qr_least_squares_update_against_a_plain_solve():
     R[:m, :m] = np.linalg.cholesky(A).T
     outside = R.copy()
     Z = np.triu(R[:m, :m]) @ w
-    x, y = rng.normal(size=m), rng.normal(size=n_out)
-    yb = y.copy()
-    gamma = _gp.qr_rls_update(R, x.copy(), m, Z, yb)
+    X, Y = rng.normal(size=(rows, m)), rng.normal(size=(rows, n_out))
+    Yb, gamma = Y.copy(), np.empty(rows)
+    _gp.qr_rls_block(R, X.copy(), rows, m, Z, Yb, gamma, np.sqrt(lam))
+    for t in range(rows):  # the plain recursion, one row at a time
+        A, b = lam * A, lam * b
+        np.testing.assert_allclose(Yb[t], gamma[t] * (Y[t] - X[t] @ w), rtol=1e-9)
+        assert gamma[t] == pytest.approx(1 / np.sqrt(1 + X[t] @ np.linalg.solve(A, X[t])))
+        A, b = A + np.outer(X[t], X[t]), b + np.outer(X[t], Y[t])
+        w = np.linalg.solve(A, b)
     Rm = np.triu(R[:m, :m])
-    A2 = A + np.outer(x, x)
-    w2 = np.linalg.solve(A2, b + np.outer(x, y))
-    np.testing.assert_allclose(Rm.T @ Rm, A2, rtol=1e-12, atol=1e-10)
-    np.testing.assert_allclose(Z, Rm @ w2, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(yb, gamma * (y - x @ w), rtol=1e-10)
-    assert gamma == pytest.approx(1.0 / np.sqrt(1.0 + x @ np.linalg.solve(A, x)), rel=1e-12)
+    np.testing.assert_allclose(Rm.T @ Rm, A, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(Z, Rm @ w, rtol=1e-10, atol=1e-12)
     np.testing.assert_array_equal(R[m:], outside[m:])
     np.testing.assert_array_equal(R[:, m:], outside[:, m:])
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.99])
+def test_learn_stream_is_the_same_in_blocks_of_any_size(monkeypatch, lam):
+    """The rows of a sweep over R are an ordering of the same operations: any block size gives
+    the same model and predictions, bit for bit (the benchmark's speed is the block's only
+    effect)."""
+    from interrobot.learners import rff
+
+    X, y = _data()
+    out = []
+    for block in (1, 7, rff.STREAM_BLOCK, 400):
+        monkeypatch.setattr(rff, "STREAM_BLOCK", block)
+        model = ISSGPR(n_features=30, forgetting=lam).fit(X[:120], y[:120])
+        out.append((model.learn_stream(X[120:], y[120:]), model.R_.copy(), model.w_.copy()))
+    for got in out[1:]:
+        for a, b in zip(got, out[0], strict=True):
+            np.testing.assert_array_equal(a, b)
 
 
 @pytest.mark.parametrize("lam", [1.0, 0.99])

@@ -74,20 +74,31 @@ def chol_update(R, x, m, g):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, fastmath=True)
-def qr_rls_update(R, x, m, Z, yb):  # pragma: no cover - compiled
-    """One sample of least squares in QR form: [R Z; xᵀ ybᵀ] ← G [R Z; xᵀ ybᵀ] by the m
-    Givens rotations that zero x (R[:m, :m] as :func:`chol_update` leaves it; x[:m]
-    overwritten). With Z = R w (w the least-squares weights, (m, n_out)) and yb = y on entry,
-    Z = R'w' for the weights w' after the sample and yb = γ (y − xᵀw) on return: the a-priori
-    error times γ = ∏ cos (returned), 1/γ² = 1 + xᵀA⁻¹x. One pass over R and no solve (the
-    weights' update needs A'⁻¹x, a second pass, only where w itself is kept)."""
-    gamma = 1.0
+def qr_rls_block(R, X, b, m, Z, Yb, gamma, sqrt_lam):  # pragma: no cover - compiled
+    """Rows of least squares in QR form, in order: for each t < b, [R Z] ← sqrt_lam [R Z]
+    (forgetting), then [R Z; X[t] Yb[t]] ← G [R Z; X[t] Yb[t]] by the m Givens rotations that
+    zero X[t] (R[:m, :m] as :func:`chol_update` leaves it; X[:b, :m] overwritten). With Z = R w
+    (w the least-squares weights, (m, n_out)) on entry, Z = R'w' for the weights after the rows
+    and Yb[t] = γ_t (y_t − x_tᵀw_t): row t's a-priori error (w_t: the weights after the rows
+    before it) times γ_t = ∏ cos (into gamma[t]), 1/γ_t² = 1 + x_tᵀA_t⁻¹x_t. No solve (the
+    weights need one, only where they are kept). One sweep over R for all b rows: row k of
+    [R Z] is rotated against rows t = 0 … b−1 in turn while it is in cache; every element meets
+    the same operations in the same order as in b sweeps (row k of R meets the rows in order,
+    row t meets R's rows in order), so R is read once per block instead of once per row."""
+    for t in range(b):
+        gamma[t] = 1.0
     for k in range(m):
-        c, s = _zero_with(R, x, k)
-        gamma *= c
-        _rotate(R[k, k + 1 : m], x[k + 1 : m], c, s)
-        _rotate(Z[k], yb, c, s)
-    return gamma
+        for t in range(b):
+            if sqrt_lam != 1.0:
+                for j in range(k, m):
+                    R[k, j] *= sqrt_lam
+                for o in range(Z.shape[1]):
+                    Z[k, o] *= sqrt_lam
+            x = X[t]
+            c, s = _zero_with(R, x, k)
+            gamma[t] *= c
+            _rotate(R[k, k + 1 : m], x[k + 1 : m], c, s)
+            _rotate(Z[k], Yb[t], c, s)
 
 
 @njit(cache=True, nogil=True, fastmath=True)

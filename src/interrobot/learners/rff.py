@@ -141,15 +141,16 @@ def _update(
 @njit(cache=True, nogil=True)
 def _stream(
     X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi,
-    Z, v, yb, P,
+    Z, v, yb, P, block,
 ):  # pragma: no cover - compiled
     """Rows in order, each predicted a priori into P, then learned: the same as :func:`_predict`
     then :func:`_update` per row, in one pass over R per row instead of two. The rows are
-    learned in QR least-squares form on Z = R w (:func:`_gp.qr_rls_update`: the prediction comes
+    learned in QR least-squares form on Z = R w (:func:`_gp.qr_rls_block`: the prediction comes
     out of the update's rotations as y − the a-priori error); w = R⁻¹Z at the end. One kernel
     call, so an interrupt finds the model as it was before or after. Returns the number of rows
     learned: fewer than len(X) when that row is non-finite or beyond xlim, ylim (it and the rest
-    untouched). Z (m, n_out), v (m,), yb (n_out,) are scratch."""
+    untouched). Z (m, n_out), v (m,), yb (n_out,) are scratch; ``block`` rows are learned per
+    sweep over R (:data:`STREAM_BLOCK`)."""
     m, n_out = w.shape
     for i in range(m):  # Z = R w, R upper triangular
         for o in range(n_out):
@@ -159,7 +160,7 @@ def _stream(
                 Z[i, o] += R[i, j] * w[j, o]
     done = _stream_rows(
         X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff,
-        phi, yb, P,
+        phi, yb, P, block,
     )
     for o in range(n_out):  # w = R⁻¹Z
         for i in range(m):
@@ -170,38 +171,48 @@ def _stream(
     return done
 
 
+#: Rows :func:`_stream_rows` learns per sweep over R (:func:`_gp.qr_rls_block`): R, 10 MB at
+#: 800 frequencies, is read once per block instead of once per row; the rotations and their
+#: order are the same, so is every bit. 32 streamed real SARCOS 15 % faster than 1 (docs/
+#: learners.md).
+STREAM_BLOCK = 32
+
+
 @njit(cache=True, nogil=True)
 def _stream_rows(
     X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, phi,
-    yb, P,
+    yb, P, block,
 ):  # pragma: no cover - compiled
-    """:func:`_stream`'s rows, on Z."""
+    """:func:`_stream`'s rows, on Z, ``block`` rows per sweep over R (the rows before the first
+    refused one)."""
     m, n_out = Z.shape
     lam = sqrt_lam * sqrt_lam
     keep = n_eff[0] >= 0.0
+    end = X.shape[0]
     for t in range(X.shape[0]):
-        x = X[t]
-        y = Y[t]
-        if not (_gp.all_within(x, xlim) and _gp.all_near(y, y_mean, ylim)):
-            return t
-        _features(x, inv_norm, omega, scale, phi)
-        if sqrt_lam != 1.0:
-            for i in range(m):
-                for j in range(i, m):
-                    R[i, j] *= sqrt_lam
-                for o in range(n_out):
-                    Z[i, o] *= sqrt_lam
-        for o in range(n_out):
-            yb[o] = (y[o] - y_mean[o]) / y_scale[o]
-            P[t, o] = yb[o]
+        if not (_gp.all_within(X[t], xlim) and _gp.all_near(Y[t], y_mean, ylim)):
+            end = t
+            break
+    Phi = np.empty((block, phi.shape[0]))
+    Yb = np.empty((block, n_out))
+    gamma = np.empty(block)
+    for a in range(0, end, block):
+        b = min(block, end - a)
+        for t in range(b):
+            _features(X[a + t], inv_norm, omega, scale, Phi[t])
+            for o in range(n_out):
+                yb[o] = (Y[a + t, o] - y_mean[o]) / y_scale[o]
+                Yb[t, o] = yb[o]
+                P[a + t, o] = yb[o]
+                if keep:
+                    y_sq[o] = lam * y_sq[o] + yb[o] * yb[o]
             if keep:
-                y_sq[o] = lam * y_sq[o] + yb[o] * yb[o]
-        if keep:
-            n_eff[0] = lam * n_eff[0] + 1.0
-        gamma = _gp.qr_rls_update(R, phi, m, Z, yb)
-        for o in range(n_out):
-            P[t, o] = y_mean[o] + y_scale[o] * (P[t, o] - yb[o] / gamma)
-    return X.shape[0]
+                n_eff[0] = lam * n_eff[0] + 1.0
+        _gp.qr_rls_block(R, Phi, b, m, Z, Yb, gamma, sqrt_lam)
+        for t in range(b):
+            for o in range(n_out):
+                P[a + t, o] = y_mean[o] + y_scale[o] * (P[a + t, o] - Yb[t, o] / gamma[t])
+    return end
 
 
 class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
@@ -369,7 +380,7 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
         m, n_out = self.w_.shape
         P = np.empty_like(Y2)
         done = _stream(X2, Y2, *self._k_args, np.empty((m, n_out)), np.empty(m),
-                       np.empty(n_out), P)  # fmt: skip
+                       np.empty(n_out), P, STREAM_BLOCK)  # fmt: skip
         self.n_samples_seen_ += done
         if done < len(X2):
             _gp.refuse_sample(self, X2[done], Y2[done])
