@@ -56,6 +56,14 @@ REF_CASES += [dict(c, dist_gradient="leading") for c in REF_CASES if c.get("upda
 # The recursive least squares local models (with the leading gradient, which they need), each
 # checked against the batch weighted ridge regression on the samples an RF has seen.
 RLS = dict(regression="rls", dist_gradient="leading")
+# The reference library's add rule, with settings that add projections (regularised ones at a
+# low bar, and a fast forgetting schedule so that the counts settle within the stream).
+LIBRARY = dict(add_rule="library", init_S2=0.1, add_threshold=0.99, init_lambda=0.95,
+               tau_lambda=0.9, final_lambda=0.98)  # fmt: skip
+REF_CASES += [
+    dict(n_in=3, n_out=2, **LIBRARY),
+    dict(n_in=3, n_out=1, diag_only=False, meta=True, dist_gradient="leading", **LIBRARY),
+]
 REF_CASES += [
     dict(n_in=2, n_out=1, init_S2=0.01, **RLS),
     dict(n_in=3, n_out=2, init_S2=0.1, diag_only=False, meta=True, w_gen=0.2, w_prune=0.4, **RLS),
@@ -150,6 +158,19 @@ def test_reference_case_exercises_the_features():
     assert r.n_pruned_.sum() > 0 and all(rf["nreg"] == 1 for rf in rrfs)
     assert any(abs(rf["D"][0, 1]) > 1e-6 for rf in rrfs) and any(rf["trustworthy"] for rf in rrfs)
     assert any(np.abs(rf["beta"]).min() > 1e-3 for rf in rrfs)  # every input's coefficient
+
+
+def test_library_add_rule_adds_later_and_fewer_projections():
+    """The reference library's add test waits for settled counts; the default adds at 2n. (The
+    same stream and settings as the (3 inputs, 2 outputs) reference case: it adds there.)"""
+    X, Y = _stream(3, 2, 400, seed=23)
+    kw = {k: v for k, v in LIBRARY.items() if k != "add_rule"}
+    kw.update(init_D=20.0, init_alpha=100.0)
+    counts = {}
+    for rule in ("count", "library"):
+        m = LWPR(add_rule=rule, **kw).fit(X, Y)
+        counts[rule] = sum(rf["nreg"] > 2 for o in range(2) for rf in m.receptive_fields(o))
+    assert 0 < counts["library"] < counts["count"]
 
 
 def test_rls_fits_a_local_plane_exactly_where_pls_has_not_converged():

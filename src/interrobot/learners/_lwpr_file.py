@@ -26,7 +26,8 @@ from interrobot.storage import NPZ_CHECKSUM, npz_checksum
 
 FILE_FORMAT = "interrobot-lwpr"
 # 2: rf_vec gained the H and R traces of the full metric gradient, fprm the dist_gradient slot.
-# 3: fprm gained the regression slot (and params "regression"); version-2 files load as "pls".
+# 3: fprm gained the regression and add_rule slots (and params "regression", "add_rule");
+#    version-2 files load as "pls", "count".
 FILE_VERSION = 3
 OLDEST_VERSION = 2
 CHECKSUM_KEY = "sha256"  # optional (files written before it was added have none)
@@ -175,11 +176,12 @@ def _check(
             raise _Bad(CHECKSUM_KEY, "not a 0-d string")
         if str(stored) != checksum(arrays):
             raise _Bad(CHECKSUM_KEY, "does not match the content (the file was changed)")
-    if meta["version"] == 2:  # before the regression setting: PLS
-        if isinstance(meta["params"], dict) and "regression" not in meta["params"]:
-            meta["params"]["regression"] = "pls"
-        if arrays["fprm"].shape == (K.NFPRM - 1,) and arrays["fprm"].dtype == np.float64:
-            arrays["fprm"] = np.append(arrays["fprm"], float(K.PLS))
+    if meta["version"] == 2:  # before the regression and add_rule settings: as they were
+        if isinstance(meta["params"], dict):
+            meta["params"].setdefault("regression", "pls")
+            meta["params"].setdefault("add_rule", "count")
+        if arrays["fprm"].shape == (K.F_REGRESSION,) and arrays["fprm"].dtype == np.float64:
+            arrays["fprm"] = np.append(arrays["fprm"], [float(K.PLS), float(K.ADD_COUNT)])
     n, n_out = meta["n_features_in"], meta["n_outputs"]
     # The counts in meta_json are wrong if two arrays agree with each other against them.
     c, n_in, n_o = arrays["rf_c"], arrays["norm_in"].shape, arrays["norm_out"].shape
@@ -286,6 +288,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         (K.F_KERNEL, "kernel"),
         (K.F_DIST_GRAD, "dist_gradient"),
         (K.F_REGRESSION, "regression"),
+        (K.F_ADD_RULE, "add_rule"),
     ):
         if fprm[slot] not in (0.0, 1.0):
             raise _Bad("fprm", f"{name} (slot {slot}) must be 0 or 1; got {float(fprm[slot])!r}")
@@ -305,6 +308,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         kernel=KERNEL_NAMES[int(fprm[K.F_KERNEL])],
         dist_gradient="full" if fprm[K.F_DIST_GRAD] == K.GRAD_FULL else "leading",
         regression="rls" if fprm[K.F_REGRESSION] == K.RLS else "pls",
+        add_rule="library" if fprm[K.F_ADD_RULE] == K.ADD_LIBRARY else "count",
         norm_in=arrays["norm_in"],
         norm_out=arrays["norm_out"],
         init_D=arrays["init_D"],

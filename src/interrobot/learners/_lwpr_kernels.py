@@ -76,7 +76,8 @@ F_META = 11  # 0/1
 F_KERNEL = 12  # 0 Gaussian, 1 BiSquare
 F_DIST_GRAD = 13  # metric gradient: 0 leading term, 1 full (H and R terms)
 F_REGRESSION = 14  # local regression: 0 incremental PLS, 1 recursive least squares (rls)
-NFPRM = 15
+F_ADD_RULE = 15  # when a projection may be added: 0 after 2n samples, 1 the reference library's
+NFPRM = 16
 
 GAUSSIAN = 0
 BISQUARE = 1
@@ -86,6 +87,9 @@ GRAD_FULL = 1
 
 PLS = 0
 RLS = 1
+
+ADD_COUNT = 0
+ADD_LIBRARY = 1
 
 # With regression "rls" an RF fits all n inputs at once by exponentially weighted recursive least
 # squares (the local model of RFWR, Schaal & Atkeson 1998) instead of PLS projections. It keeps
@@ -761,9 +765,22 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
 
     # 6. Another projection when the last one still cut the cross-validation error by more than
     #    add_threshold and has seen enough data. Its rows are still in their initial state.
-    if not rls and nreg < n and rf_vec[o, k, NDATA, last] > 2.0 * n:
+    #    Enough data: 2n samples, or (add_rule "library", the reference library's test) a
+    #    forgetting-weighted count n (1 - lambda) > 0.5 and 99 % of the first projection's count.
+    if not rls and nreg < n and fprm[F_ADD_RULE] < 0.5 and rf_vec[o, k, NDATA, last] > 2.0 * n:
         mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last]
         mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1]
+        if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
+            rf_int[o, k, NREG] = nreg + 1
+    elif (
+        not rls
+        and nreg < n
+        and fprm[F_ADD_RULE] > 0.5
+        and rf_vec[o, k, NDATA, last] * (1.0 - rf_vec[o, k, LAM, last]) > 0.5
+        and rf_vec[o, k, NDATA, last] > 0.99 * rf_vec[o, k, NDATA, 0]
+    ):
+        mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last] + 1e-10
+        mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1] + 1e-10
         if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
             rf_int[o, k, NREG] = nreg + 1
 

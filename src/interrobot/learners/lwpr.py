@@ -56,6 +56,7 @@ _F8 = np.dtype(np.float64)
 _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 _DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 _REGRESSIONS = {"pls": K.PLS, "rls": K.RLS}
+_ADD_RULES = {"count": K.ADD_COUNT, "library": K.ADD_LIBRARY}
 # Smallest init_S2 of rls RFs: their inverse covariance starts at I / init_S2 and each update
 # forms products of two of its columns, which overflow (NaN) from about 1e-150 on and lose all
 # precision long before; PLS's default 1e-10 is still fine.
@@ -119,6 +120,10 @@ class LWPR(RegressorMixin, BaseEstimator):
             each sample, where PLS needs passes to converge, at O(n²) per update instead of
             O(R n); ``init_S2`` is then its ridge prior, so set it, e.g. 0.01, rather than PLS's
             1e-10). Needs dist_gradient "leading" (the full gradient's traces are PLS's).
+        add_rule: When a PLS projection may be added (if the last one cut the leave-one-out
+            error by more than ``add_threshold``): "count" (once it has seen 2n samples) or
+            "library" (the reference library's test: its forgetting-weighted count n(1 − λ) >
+            0.5, about 500 samples at λ = 0.999, and 99 % of the first projection's count).
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -164,6 +169,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         "kernel": [StrOptions(set(_KERNELS), ignore_case=True)],
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
         "regression": [StrOptions(set(_REGRESSIONS))],
+        "add_rule": [StrOptions(set(_ADD_RULES))],
     }
 
     def __init__(
@@ -188,6 +194,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         kernel: str = "gaussian",
         dist_gradient: str = "leading",
         regression: str = "pls",
+        add_rule: str = "count",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -208,6 +215,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self.kernel = kernel
         self.dist_gradient = dist_gradient
         self.regression = regression
+        self.add_rule = add_rule
 
     # ------------------------------------------------------------------ training
 
@@ -696,6 +704,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         fprm[K.F_KERNEL] = float(_KERNELS[p["kernel"]])
         fprm[K.F_DIST_GRAD] = float(_DIST_GRADIENTS[self.dist_gradient])
         fprm[K.F_REGRESSION] = float(_REGRESSIONS[p["regression"]])
+        fprm[K.F_ADD_RULE] = float(_ADD_RULES[p["add_rule"]])
         self._s_fprm = fprm
         self._s_init_D = p["init_D"]
         self._s_init_M = np.ascontiguousarray(np.linalg.cholesky(p["init_D"]).T)
@@ -907,6 +916,7 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     p.update({k: bool(params[k]) for k in _FLAGS})
     p["kernel"] = params["kernel"].lower()
     p["regression"] = model.regression
+    p["add_rule"] = model.add_rule
     if model.regression == "rls" and model.dist_gradient != "leading":
         raise InvalidParameterError(
             "regression='rls' needs dist_gradient='leading' (the full gradient's traces are "
