@@ -193,16 +193,13 @@ class RefRF:
         self.lam[:R] = p["tau_lambda"] * self.lam[:R] + p["final_lambda"] * (1 - p["tau_lambda"])
 
         if p.get("add_rule", "count") == "count":
-            if R < n and self.n_data[R - 1] > 2 * n:
-                mse = self.sum_e_cv2[:R] / self.sum_w[:R]
-                if mse[R - 1] < p["add_threshold"] * mse[R - 2]:
-                    self.nreg += 1
-        elif (  # the reference library's test
-            R < n
-            and self.n_data[R - 1] * (1 - self.lam[R - 1]) > 0.5
-            and self.n_data[R - 1] > 0.99 * self.n_data[0]
-        ):
-            mse = self.sum_e_cv2[:R] / self.sum_w[:R] + 1e-10
+            ready, floor = self.n_data[R - 1] > 2 * n, 0.0
+        else:  # the reference library's test
+            n_last = self.n_data[R - 1]
+            ready = n_last * (1 - self.lam[R - 1]) > 0.5 and n_last > 0.99 * self.n_data[0]
+            floor = 1e-10
+        if R < n and ready:
+            mse = self.sum_e_cv2[:R] / self.sum_w[:R] + floor
             if mse[R - 1] < p["add_threshold"] * mse[R - 2]:
                 self.nreg += 1
 

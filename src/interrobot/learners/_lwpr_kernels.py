@@ -765,24 +765,23 @@ def _update_rf(o, k, xn, yn, w, q, dx, fprm, rf_M, rf_md, rf_mat, rf_vec, rf_sc,
 
     # 6. Another projection when the last one still cut the cross-validation error by more than
     #    add_threshold and has seen enough data. Its rows are still in their initial state.
-    #    Enough data: 2n samples, or (add_rule "library", the reference library's test) a
-    #    forgetting-weighted count n (1 - lambda) > 0.5 and 99 % of the first projection's count.
-    if not rls and nreg < n and fprm[F_ADD_RULE] < 0.5 and rf_vec[o, k, NDATA, last] > 2.0 * n:
-        mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last]
-        mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1]
-        if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
-            rf_int[o, k, NREG] = nreg + 1
-    elif (
-        not rls
-        and nreg < n
-        and fprm[F_ADD_RULE] > 0.5
-        and rf_vec[o, k, NDATA, last] * (1.0 - rf_vec[o, k, LAM, last]) > 0.5
-        and rf_vec[o, k, NDATA, last] > 0.99 * rf_vec[o, k, NDATA, 0]
-    ):
-        mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last] + 1e-10
-        mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1] + 1e-10
-        if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
-            rf_int[o, k, NREG] = nreg + 1
+    #    Enough data: 2n samples, or (add_rule "library", the reference library's test, which
+    #    also adds 1e-10 to both errors) a forgetting-weighted count n (1 - lambda) > 0.5 and
+    #    99 % of the first projection's count.
+    if not rls and nreg < n:
+        n_last = rf_vec[o, k, NDATA, last]
+        if fprm[F_ADD_RULE] < 0.5:
+            ready = n_last > 2.0 * n
+            floor = 0.0
+        else:
+            settled = n_last * (1.0 - rf_vec[o, k, LAM, last]) > 0.5
+            ready = settled and n_last > 0.99 * rf_vec[o, k, NDATA, 0]
+            floor = 1e-10
+        if ready:
+            mse_last = rf_vec[o, k, SECV2, last] / rf_vec[o, k, SUMW, last] + floor
+            mse_prev = rf_vec[o, k, SECV2, last - 1] / rf_vec[o, k, SUMW, last - 1] + floor
+            if mse_last < fprm[F_ADD_THRESHOLD] * mse_prev:
+                rf_int[o, k, NREG] = nreg + 1
 
 
 @_jit

@@ -141,7 +141,7 @@ def _update(
 @njit(cache=True, nogil=True)
 def _stream(
     X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, w, y_sq, n_eff, phi,
-    Z, v, yb, P, block,
+    Z, v, P, block,
 ):  # pragma: no cover - compiled
     """Rows in order, each predicted a priori into P, then learned: the same as :func:`_predict`
     then :func:`_update` per row, in one pass over R per row instead of two. The rows are
@@ -149,8 +149,8 @@ def _stream(
     out of the update's rotations as y − the a-priori error); w = R⁻¹Z at the end. One kernel
     call, so an interrupt finds the model as it was before or after. Returns the number of rows
     learned: fewer than len(X) when that row is non-finite or beyond xlim, ylim (it and the rest
-    untouched). Z (m, n_out), v (m,), yb (n_out,) are scratch; ``block`` rows are learned per
-    sweep over R (:data:`STREAM_BLOCK`)."""
+    untouched). Z (m, n_out), v (m,) are scratch; ``block`` rows are learned per sweep over R
+    (:data:`STREAM_BLOCK`)."""
     m, n_out = w.shape
     for i in range(m):  # Z = R w, R upper triangular
         for o in range(n_out):
@@ -160,7 +160,7 @@ def _stream(
                 Z[i, o] += R[i, j] * w[j, o]
     done = _stream_rows(
         X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff,
-        phi, yb, P, block,
+        phi, P, block,
     )
     for o in range(n_out):  # w = R⁻¹Z
         for i in range(m):
@@ -181,7 +181,7 @@ STREAM_BLOCK = 32
 @njit(cache=True, nogil=True)
 def _stream_rows(
     X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, phi,
-    yb, P, block,
+    P, block,
 ):  # pragma: no cover - compiled
     """:func:`_stream`'s rows, on Z, ``block`` rows per sweep over R (the rows before the first
     refused one)."""
@@ -193,7 +193,7 @@ def _stream_rows(
         if not (_gp.all_within(X[t], xlim) and _gp.all_near(Y[t], y_mean, ylim)):
             end = t
             break
-    Phi = np.empty((block, phi.shape[0]))
+    Phi = np.empty((block, m))  # the rows' features (phi, the one-row scratch, is not needed)
     Yb = np.empty((block, n_out))
     gamma = np.empty(block)
     for a in range(0, end, block):
@@ -201,11 +201,11 @@ def _stream_rows(
         for t in range(b):
             _features(X[a + t], inv_norm, omega, scale, Phi[t])
             for o in range(n_out):
-                yb[o] = (Y[a + t, o] - y_mean[o]) / y_scale[o]
-                Yb[t, o] = yb[o]
-                P[a + t, o] = yb[o]
+                yn = (Y[a + t, o] - y_mean[o]) / y_scale[o]
+                Yb[t, o] = yn
+                P[a + t, o] = yn
                 if keep:
-                    y_sq[o] = lam * y_sq[o] + yb[o] * yb[o]
+                    y_sq[o] = lam * y_sq[o] + yn * yn
             if keep:
                 n_eff[0] = lam * n_eff[0] + 1.0
         _gp.qr_rls_block(R, Phi, b, m, Z, Yb, gamma, sqrt_lam)
@@ -379,8 +379,8 @@ class ISSGPR(_gp.KernelEstimatorMixin, RegressorMixin, BaseEstimator):
             )
         m, n_out = self.w_.shape
         P = np.empty_like(Y2)
-        done = _stream(X2, Y2, *self._k_args, np.empty((m, n_out)), np.empty(m),
-                       np.empty(n_out), P, STREAM_BLOCK)  # fmt: skip
+        done = _stream(X2, Y2, *self._k_args, np.empty((m, n_out)), np.empty(m), P,
+                       STREAM_BLOCK)  # fmt: skip
         self.n_samples_seen_ += done
         if done < len(X2):
             _gp.refuse_sample(self, X2[done], Y2[done])
