@@ -377,4 +377,9 @@ class RefLWPR:
                 var = ws @ (vs + (ys - a) ** 2) / ws.sum() - (mean - a) ** 2
                 y[o] = mean * self.norm_out[o]
                 conf[o] = np.sqrt(max(var, 0.0)) * self.norm_out[o]
+            elif self.p.get("fallback") == "nearest":
+                trusted = [rf for rf in self.rfs[o] if rf.trust]
+                if trusted:  # min takes the first of equals
+                    rf = min(trusted, key=lambda rf: float((xn - rf.c) @ rf.D @ (xn - rf.c)))
+                    y[o] = rf.predict(xn)[0] * self.norm_out[o]
         return y, conf

@@ -22,6 +22,7 @@ from interrobot.exceptions import (
     NotFittedError,
 )
 from interrobot.learners import _lwpr_kernels as K
+from interrobot.learners._lwpr_file import ADDED_SETTINGS
 from interrobot.learners.lwpr import LWPR, load
 from interrobot.robots.robot import Robot
 from interrobot.robots.spec import PIDGains
@@ -92,22 +93,33 @@ def _load_fails(path: str) -> str:
     return _one_line(exc)
 
 
-def _as_version_2(m):
-    m.update(version=2)
-    del m["params"]["regression"]
+def _as_version(version):
+    """A meta edit: the file as ``version`` wrote it, without the parameters added since."""
+    def edit(m):
+        m.update(version=version)
+        for since, name, *_ in ADDED_SETTINGS:
+            if since > version:
+                del m["params"][name]
+    return edit
 
 
-def test_lwpr_version_2_files_load_as_pls(saved, lwpr_model):
-    """Files written before the regression setting (version 2: no such parameter, one fprm slot
-    fewer) load as the PLS models they are and predict exactly as before."""
-    old = _edited(saved, meta_json=_meta(_as_version_2), fprm=lambda f: f[: K.F_REGRESSION])
+@pytest.mark.parametrize("version, slots", [(2, K.F_REGRESSION), (3, K.F_FALLBACK)])
+def test_lwpr_older_files_load_with_the_settings_they_had(saved, lwpr_model, version, slots):
+    """Files written before the regression and add_rule settings (version 2) or the fallback
+    (version 3), without those parameters and fprm slots, load as the PLS, "count", "zero"
+    models they are and predict exactly as before."""
+    old = _edited(saved, meta_json=_meta(_as_version(version)), fprm=lambda f: f[:slots])
     model = load(old)
-    assert model.regression == "pls" and model._s_fprm[K.F_REGRESSION] == K.PLS
+    assert (model.regression, model.add_rule, model.fallback) == ("pls", "count", "zero")
+    assert model._s_fprm.shape == (K.NFPRM,) and model._s_fprm[K.F_FALLBACK] == K.FALLBACK_ZERO
     X = np.random.default_rng(1).uniform(-1, 1, size=(50, 3))
     np.testing.assert_array_equal(model.predict(X), lwpr_model.predict(X))
-    newer = _edited(saved, meta_json=_meta(lambda m: m.update(version=4)))
+
+
+def test_lwpr_newer_file_versions_are_refused(saved):
+    newer = _edited(saved, meta_json=_meta(lambda m: m.update(version=5)))
     assert _load_fails(newer).endswith(
-        "meta_json: format 'interrobot-lwpr' version 4, expected 'interrobot-lwpr' version 2 to 3"
+        "meta_json: format 'interrobot-lwpr' version 5, expected 'interrobot-lwpr' version 2 to 4"
     )
 
 

@@ -71,6 +71,13 @@ REF_CASES += [
     dict(n_in=2, n_out=1, init_S2=0.01, update_D=False, **RLS),
     dict(n_in=1, n_out=1, init_S2=0.01, norm_in=0.5, norm_out=2.0, **RLS),
 ]
+# Predictions where no trustworthy RF is active: the nearest one's (the query points include
+# points beyond every RF).
+REF_CASES += [
+    dict(n_in=3, n_out=2, diag_only=False, fallback="nearest"),
+    dict(n_in=2, n_out=2, init_S2=0.01, norm_in=0.5, norm_out=2.0, fallback="nearest", **RLS),
+    dict(n_in=3, n_out=1, init_S2=0.1, kernel="bisquare", fallback="nearest", **RLS),
+]
 
 
 @pytest.mark.parametrize(
@@ -96,9 +103,11 @@ def test_matches_reference(case):
     for x, y in zip(X, Y, strict=True):
         ref.update(x, y)
 
-    Q = np.random.default_rng(5).uniform(-1.0, 1.0, size=(60, n_in))
+    rng = np.random.default_rng(5)
+    Q = np.vstack([rng.uniform(-1.0, 1.0, size=(60, n_in)), rng.uniform(-4.0, 4.0, (20, n_in))])
     expected = [ref.predict(q) for q in Q]
     y, conf = model.predict(Q, return_conf=True)
+    assert (conf == 1e20).any() and (conf < 1e20).any()  # points outside every RF, and inside
     np.testing.assert_allclose(y, np.array([e[0] for e in expected]), rtol=0, atol=1e-9)
     np.testing.assert_allclose(conf, np.array([e[1] for e in expected]), rtol=1e-9, atol=1e-9)
     for o in range(n_out):
@@ -328,6 +337,38 @@ def test_jacobian_matches_finite_differences(kernel, regression):
     np.testing.assert_array_equal(m.jacobian(far), np.zeros((2, 3)))
     with pytest.raises(InvalidInputError):
         m.jacobian(X[:2])
+
+
+@pytest.mark.parametrize("regression", ["pls", "rls"])
+def test_nearest_fallback_predicts_with_the_nearest_trustworthy_field(regression):
+    """Beyond every RF, fallback "nearest" predicts with a local linear model (its values are
+    checked against the plain reference in test_matches_reference) whose slope the jacobian is;
+    inside, it changes nothing; "zero" predicts 0 there."""
+    X, Y = _stream(3, 2, 600, seed=12)
+    kw = dict(init_D=10.0, init_alpha=50.0, norm_in=[1.0, 2.0, 0.5], norm_out=[1.0, 3.0],
+              diag_only=False, regression=regression, init_S2=0.01)  # fmt: skip
+    zero = LWPR(**kw).fit(X, Y)
+    near = LWPR(fallback="nearest", **kw).fit(X, Y)
+    inside = np.random.default_rng(3).uniform(-0.8, 0.8, size=(30, 3))
+    np.testing.assert_array_equal(near.predict(inside), zero.predict(inside))
+    for far in (np.full(3, 50.0), np.array([-40.0, 3.0, 9.0])):
+        y0, c0 = zero.predict(far, return_conf=True)
+        y, c = near.predict(far, return_conf=True)
+        assert np.all(y0 == 0.0) and np.all(c0 == 1e20) and np.all(c == 1e20)
+        assert np.abs(y).min() > 1e-3
+        J = near.jacobian(far)
+        fd = np.empty((2, 3))
+        for j in range(3):
+            dx = np.zeros(3)
+            dx[j] = 1e-4
+            fd[:, j] = (near.predict(far + dx) - near.predict(far - dx)) / 2e-4
+        np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-8)
+        assert np.abs(J).max() > 0.1
+        np.testing.assert_array_equal(zero.jacobian(far), np.zeros((2, 3)))
+    # The fused update-predict path predicts as predict_one, also beyond every RF.
+    a, b = LWPR(fallback="nearest", **kw).fit(X, Y), LWPR(fallback="nearest", **kw).fit(X, Y)
+    b.update_one(X[0], Y[0])
+    np.testing.assert_array_equal(a.update_predict_one(X[0], Y[0], far), b.predict_one(far))
 
 
 # ------------------------------------------------------------------ estimator contract

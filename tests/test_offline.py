@@ -378,7 +378,7 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
     X = X * [1.0, 5.0, 0.2]  # inputs of different spread: the standardised ones are the same
     ell = np.asarray(data_kernel(X, Y, 0)["length_scale"])
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
-    base = dict(init_alpha=0.01, norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
+    base = dict(init_alpha=0.01, fallback="nearest", norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
 
     def fit(extra):
         model = LWPR(**extra, **base).fit(X[:240], Y[:240])
@@ -407,7 +407,7 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
         settings = data_settings(X, Y, seed=0)
         np.testing.assert_allclose(settings.pop("init_D"), want[0].pop("init_D"), rtol=1e-12)
         assert {k: settings[k] for k in set(settings) - set(base)} == want[0]
-        assert settings["init_alpha"] == 0.01
+        assert settings["init_alpha"] == 0.01 and settings["fallback"] == "nearest"
         np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
         chosen.add(want[0].get("regression", "pls"))
     assert chosen == {"pls", "rls"}  # the bounds reach both kinds of field

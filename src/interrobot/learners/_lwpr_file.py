@@ -28,8 +28,15 @@ FILE_FORMAT = "interrobot-lwpr"
 # 2: rf_vec gained the H and R traces of the full metric gradient, fprm the dist_gradient slot.
 # 3: fprm gained the regression and add_rule slots (and params "regression", "add_rule");
 #    version-2 files load as "pls", "count".
-FILE_VERSION = 3
+# 4: fprm gained the fallback slot (and params "fallback"); version-2 and 3 files load as "zero".
+FILE_VERSION = 4
 OLDEST_VERSION = 2
+#: (version that added it, parameter, value before, its fprm code), in fprm slot order.
+ADDED_SETTINGS = (
+    (3, "regression", "pls", K.PLS),
+    (3, "add_rule", "count", K.ADD_COUNT),
+    (4, "fallback", "zero", K.FALLBACK_ZERO),
+)
 CHECKSUM_KEY = "sha256"  # optional (files written before it was added have none)
 
 FLOAT_STATE = ("gstat", "rf_c", "rf_M", "rf_md", "rf_mat", "rf_vec", "rf_sc")
@@ -176,12 +183,13 @@ def _check(
             raise _Bad(CHECKSUM_KEY, "not a 0-d string")
         if str(stored) != checksum(arrays):
             raise _Bad(CHECKSUM_KEY, "does not match the content (the file was changed)")
-    if meta["version"] == 2:  # before the regression and add_rule settings: as they were
+    added = [a for a in ADDED_SETTINGS if a[0] > meta["version"]]
+    if added:  # an older file: its models had the settings added since at these values
         if isinstance(meta["params"], dict):
-            meta["params"].setdefault("regression", "pls")
-            meta["params"].setdefault("add_rule", "count")
-        if arrays["fprm"].shape == (K.F_REGRESSION,) and arrays["fprm"].dtype == np.float64:
-            arrays["fprm"] = np.append(arrays["fprm"], [float(K.PLS), float(K.ADD_COUNT)])
+            for _, name, value, _ in added:
+                meta["params"].setdefault(name, value)
+        if arrays["fprm"].shape == (K.NFPRM - len(added),) and arrays["fprm"].dtype == np.float64:
+            arrays["fprm"] = np.append(arrays["fprm"], [float(code) for *_, code in added])
     n, n_out = meta["n_features_in"], meta["n_outputs"]
     # The counts in meta_json are wrong if two arrays agree with each other against them.
     c, n_in, n_o = arrays["rf_c"], arrays["norm_in"].shape, arrays["norm_out"].shape
@@ -289,6 +297,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         (K.F_DIST_GRAD, "dist_gradient"),
         (K.F_REGRESSION, "regression"),
         (K.F_ADD_RULE, "add_rule"),
+        (K.F_FALLBACK, "fallback"),
     ):
         if fprm[slot] not in (0.0, 1.0):
             raise _Bad("fprm", f"{name} (slot {slot}) must be 0 or 1; got {float(fprm[slot])!r}")
@@ -309,6 +318,7 @@ def _check_setup(arrays: dict[str, np.ndarray], n: int, n_out: int, validated: V
         dist_gradient="full" if fprm[K.F_DIST_GRAD] == K.GRAD_FULL else "leading",
         regression="rls" if fprm[K.F_REGRESSION] == K.RLS else "pls",
         add_rule="library" if fprm[K.F_ADD_RULE] == K.ADD_LIBRARY else "count",
+        fallback="nearest" if fprm[K.F_FALLBACK] == K.FALLBACK_NEAREST else "zero",
         norm_in=arrays["norm_in"],
         norm_out=arrays["norm_out"],
         init_D=arrays["init_D"],

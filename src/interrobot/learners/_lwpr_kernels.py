@@ -77,7 +77,8 @@ F_KERNEL = 12  # 0 Gaussian, 1 BiSquare
 F_DIST_GRAD = 13  # metric gradient: 0 leading term, 1 full (H and R terms)
 F_REGRESSION = 14  # local regression: 0 incremental PLS, 1 recursive least squares (rls)
 F_ADD_RULE = 15  # when a projection may be added: 0 after 2n samples, 1 the reference library's
-NFPRM = 16
+F_FALLBACK = 16  # where no trustworthy RF is active: 0 predict 0, 1 the nearest trustworthy RF's
+NFPRM = 17
 
 GAUSSIAN = 0
 BISQUARE = 1
@@ -90,6 +91,9 @@ RLS = 1
 
 ADD_COUNT = 0
 ADD_LIBRARY = 1
+
+FALLBACK_ZERO = 0
+FALLBACK_NEAREST = 1
 
 # With regression "rls" an RF fits all n inputs at once by exponentially weighted recursive least
 # squares (the local model of RFWR, Schaal & Atkeson 1998) instead of PLS projections. It keeps
@@ -1123,7 +1127,8 @@ def predict_batch(
     """Yp[i, o] = sum_k w_k yhat_k / sum_k w_k over trustworthy RFs with w_k > cutoff, in the units
     of y; Conf[i, o] (if want_conf) the predictive standard deviation: the spread of the mixture
     of the local predictions with local variances mse_cv_k * (1 + w_k * sum_r s_r^2 / SS_r) (rls:
-    1 + w_k zᵀPz).
+    1 + w_k zᵀPz). Where no such RF is active, Yp is 0, or (fallback "nearest") the nearest
+    trustworthy RF's local prediction, and Conf 1e20.
     Returns 0, or BAD_X (and writes nothing) if X has a non-finite value. `cached`: scan through
     the candidate cache where the cutoff allows (not below the update's activation floor)."""
     N, n = X.shape
@@ -1131,6 +1136,7 @@ def predict_batch(
     diag_only = fprm[F_DIAG_ONLY] > 0.5
     kernel = int(fprm[F_KERNEL])
     rls = fprm[F_REGRESSION] > 0.5
+    nearest = fprm[F_FALLBACK] > 0.5
     q_stop = _q_limit(cutoff, kernel) if cutoff > 0.0 else np.inf
     dx = ws[W_DX]
     xn = ws[W_XN]
@@ -1189,10 +1195,35 @@ def predict_batch(
                     var = sv / sw - (yp - shift) * (yp - shift)
                     Conf[i, o] = math.sqrt(var if var > 0.0 else 0.0) * norm_out[o]
             else:
-                Yp[i, o] = 0.0
+                k = _nearest_trusted(xn, o, nearest, diag_only, n_rf, rf_c, rf_M, rf_md, rf_int, dx)
+                if k >= 0:
+                    yk = _local_prediction(
+                        o, k, xn, 0.0, rls, False, rf_mat, rf_vec, rf_sc, rf_int, ws
+                    )[0]
+                    Yp[i, o] = yk * norm_out[o]
+                else:
+                    Yp[i, o] = 0.0
                 if want_conf:
                     Conf[i, o] = 1e20
     return 0
+
+
+@_jit_inline
+def _nearest_trusted(xn, o, nearest, diag_only, n_rf, rf_c, rf_M, rf_md, rf_int, dx):
+    """With fallback "nearest" (``nearest``), the trustworthy RF of output o of least q =
+    (x − c)ᵀD(x − c), the first of equals; -1 if there is none, or with fallback "zero"."""
+    best = -1
+    if not nearest:
+        return best
+    q_best = np.inf
+    for k in range(n_rf[o]):
+        if rf_int[o, k, TRUST] == 0:
+            continue
+        q = _distance(xn, o, k, rf_c, rf_M, rf_md, diag_only, q_best, dx)
+        if q < q_best:
+            q_best = q
+            best = k
+    return best
 
 
 BAD_XP = -3  # update_predict: the prediction point is not finite

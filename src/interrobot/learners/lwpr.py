@@ -57,6 +57,7 @@ _KERNELS = {"gaussian": K.GAUSSIAN, "bisquare": K.BISQUARE}
 _DIST_GRADIENTS = {"leading": K.GRAD_LEADING, "full": K.GRAD_FULL}
 _REGRESSIONS = {"pls": K.PLS, "rls": K.RLS}
 _ADD_RULES = {"count": K.ADD_COUNT, "library": K.ADD_LIBRARY}
+_FALLBACKS = {"zero": K.FALLBACK_ZERO, "nearest": K.FALLBACK_NEAREST}
 # Smallest init_S2 of rls RFs: their inverse covariance starts at I / init_S2 and each update
 # forms products of two of its columns, which overflow (NaN) from about 1e-150 on and lose all
 # precision long before; PLS's default 1e-10 is still fine.
@@ -124,6 +125,10 @@ class LWPR(RegressorMixin, BaseEstimator):
             error by more than ``add_threshold``): "count" (once it has seen 2n samples) or
             "library" (the reference library's test: its forgetting-weighted count n(1 − λ) >
             0.5, about 500 samples at λ = 0.999, and 99 % of the first projection's count).
+        fallback: The prediction where no trustworthy RF is active above the cutoff: "zero"
+            (the paper's and the reference library's: 0) or "nearest" (the local linear
+            prediction of the trustworthy RF nearest in its own metric, (x − c)ᵀD(x − c); an
+            extrapolation, so the confidence there stays 1e20). See docs/lwpr.md.
 
     Attributes:
         n_features_in_: Number of inputs n.
@@ -170,6 +175,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         "dist_gradient": [StrOptions(set(_DIST_GRADIENTS))],
         "regression": [StrOptions(set(_REGRESSIONS))],
         "add_rule": [StrOptions(set(_ADD_RULES))],
+        "fallback": [StrOptions(set(_FALLBACKS))],
     }
 
     def __init__(
@@ -195,6 +201,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         dist_gradient: str = "leading",
         regression: str = "pls",
         add_rule: str = "count",
+        fallback: str = "zero",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -216,6 +223,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         self.dist_gradient = dist_gradient
         self.regression = regression
         self.add_rule = add_rule
+        self.fallback = fallback
 
     # ------------------------------------------------------------------ training
 
@@ -398,7 +406,8 @@ class LWPR(RegressorMixin, BaseEstimator):
 
         For many samples the result is (n_samples,) if the model was fitted with a 1-D ``y``,
         else (n_samples, n_outputs). Only trustworthy RFs with activation above ``cutoff``
-        contribute; where none does, the prediction is 0 and the confidence 1e20.
+        contribute; where none does, the prediction is 0 (``fallback="nearest"``: the nearest
+        trustworthy RF's local prediction) and the confidence 1e20.
 
         Returns:
             y, or (y, conf) with ``return_conf``: conf is the predictive standard deviation in
@@ -443,8 +452,9 @@ class LWPR(RegressorMixin, BaseEstimator):
         per unit of x; the exact derivative of :meth:`predict` (same RFs, same cutoff).
 
         With ŷ = Σ w_k ŷ_k / Σ w_k: ∂ŷ/∂x = Σ_k [∂w_k (ŷ_k − ŷ) + w_k ∂ŷ_k] / Σ_k w_k, where
-        ∂w_k = (dw/dq) 2 D_k (x − c_k) and ∂ŷ_k follows the PLS projections. Zero where no RF
-        contributes. Plain NumPy (for controllers and analysis, not the 100 Hz loop).
+        ∂w_k = (dw/dq) 2 D_k (x − c_k) and ∂ŷ_k follows the PLS projections. Where no RF
+        contributes: zero, or (``fallback="nearest"``) the nearest trustworthy RF's ∂ŷ_k. Plain
+        NumPy (for controllers and analysis, not the 100 Hz loop).
         """
         self._check_fitted()
         X2, one = self._check_x(x)
@@ -456,15 +466,18 @@ class LWPR(RegressorMixin, BaseEstimator):
         xn = X2[0] / self._s_norm_in
         gaussian = int(self._s_fprm[K.F_KERNEL]) == K.GAUSSIAN
         J = np.zeros((self.n_outputs_, n))
+        nearest = self._s_fprm[K.F_FALLBACK] == K.FALLBACK_NEAREST
         for o in range(self.n_outputs_):
             sw, sy = 0.0, 0.0
-            terms = []
+            terms, near = [], (np.inf, None)
             for k in range(int(self._s_n_rf[o])):
                 if not self._s_rf_int[o, k, K.TRUST]:
                     continue
                 D = self._s_rf_mat[o, k, K.D_]
                 dx = xn - self._s_rf_c[o, k]
                 q = float(dx @ D @ dx)
+                if nearest and q < near[0]:
+                    near = (q, k)
                 if gaussian:
                     w = np.exp(-0.5 * q)
                     dwdq = -0.5 * w
@@ -473,32 +486,40 @@ class LWPR(RegressorMixin, BaseEstimator):
                     w, dwdq = d * d, -0.5 * d
                 if w <= cutoff:
                     continue
-                vec = self._s_rf_vec[o, k]
-                mat = self._s_rf_mat[o, k]
-                R = int(self._s_rf_int[o, k, K.NREG])
+                vec, mat = self._s_rf_vec[o, k], self._s_rf_mat[o, k]
                 z = xn - vec[K.MEANX]
-                dz = np.eye(n)  # ∂z_r/∂x, rows: components of z_r
                 yk = self._s_rf_sc[o, k, K.BETA0]
-                dyk = np.zeros(n)
                 if self._rls:  # one linear model on all inputs
-                    yk, dyk, R = yk + vec[K.BETA] @ z, vec[K.BETA].copy(), 0
-                for r in range(R):
-                    u, p = mat[K.U_, r], mat[K.P_, r]
-                    s_r = u @ z
-                    ds = u @ dz
-                    yk += vec[K.BETA, r] * s_r
-                    dyk += vec[K.BETA, r] * ds
-                    z = z - s_r * p
-                    dz = dz - np.outer(p, ds)
+                    yk += vec[K.BETA] @ z
+                else:
+                    for r in range(int(self._s_rf_int[o, k, K.NREG])):
+                        s_r = mat[K.U_, r] @ z
+                        yk += vec[K.BETA, r] * s_r
+                        z = z - s_r * mat[K.P_, r]
                 dw = dwdq * 2.0 * (D @ dx)
                 sw += w
                 sy += w * yk
-                terms.append((w, yk, dw, dyk))
+                terms.append((w, yk, dw, self._local_slope(o, k)))
             if sw > 0.0:
                 y = sy / sw
                 g = sum(dw * (yk - y) + w * dyk for w, yk, dw, dyk in terms) / sw
                 J[o] = g * self._s_norm_out[o] / self._s_norm_in
+            elif near[1] is not None:
+                J[o] = self._local_slope(o, near[1]) * self._s_norm_out[o] / self._s_norm_in
         return J
+
+    def _local_slope(self, o: int, k: int) -> np.ndarray:
+        """∂ŷ_k/∂x of RF k of output o, in learner units (its local model is linear): rls β, or
+        along the PLS projections, z_r+1 = z_r − (u_r·z_r) p_r."""
+        vec, mat = self._s_rf_vec[o, k], self._s_rf_mat[o, k]
+        if self._rls:
+            return vec[K.BETA].copy()
+        dz, dyk = np.eye(self.n_features_in_), np.zeros(self.n_features_in_)
+        for r in range(int(self._s_rf_int[o, k, K.NREG])):
+            ds = mat[K.U_, r] @ dz
+            dyk += vec[K.BETA, r] * ds
+            dz = dz - np.outer(mat[K.P_, r], ds)
+        return dyk
 
     # ------------------------------------------------------------ learned values
 
@@ -705,6 +726,7 @@ class LWPR(RegressorMixin, BaseEstimator):
         fprm[K.F_DIST_GRAD] = float(_DIST_GRADIENTS[self.dist_gradient])
         fprm[K.F_REGRESSION] = float(_REGRESSIONS[p["regression"]])
         fprm[K.F_ADD_RULE] = float(_ADD_RULES[p["add_rule"]])
+        fprm[K.F_FALLBACK] = float(_FALLBACKS[p["fallback"]])
         self._s_fprm = fprm
         self._s_init_D = p["init_D"]
         self._s_init_M = np.ascontiguousarray(np.linalg.cholesky(p["init_D"]).T)
@@ -917,6 +939,7 @@ def _validated(params: dict[str, Any], n: int, n_out: int) -> dict[str, Any]:
     p["kernel"] = params["kernel"].lower()
     p["regression"] = model.regression
     p["add_rule"] = model.add_rule
+    p["fallback"] = model.fallback
     if model.regression == "rls" and model.dist_gradient != "leading":
         raise InvalidParameterError(
             "regression='rls' needs dist_gradient='leading' (the full gradient's traces are "
@@ -1108,7 +1131,7 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     settings are the class defaults (why not regularised PLS projections: docs/offline.md).
     """
     norm_in, norm_out = data_scales(X, Y)
-    base = {"init_alpha": 0.01, "norm_in": norm_in, "norm_out": norm_out}
+    base = {"init_alpha": 0.01, "fallback": "nearest", "norm_in": norm_in, "norm_out": norm_out}
     ell = np.asarray(data_kernel(X, Y, seed, hyper)["length_scale"], dtype=float)
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     ladders = (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
