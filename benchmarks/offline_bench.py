@@ -14,8 +14,9 @@ With ``--reference DRIVER`` (benchmarks/lwpr_reference_dataset.c, built against 
 library outside the project: docs/lwpr.md "Speed") the reference library also learns the same
 rows, in the same order, with the settings LWPR's rule chose, and its test nMSE is printed beside
 ours: is LWPR's distance from the GP this implementation's or the algorithm's? The library has
-only PLS fields: when the rule chose recursive least squares fields, both run PLS fields of the
-rule's init_D (the class's other defaults).
+only PLS fields and predicts 0 where no field is active: when the rule chose recursive least
+squares fields or the nearest field's fallback, both run PLS fields of the rule's init_D (the
+class's other defaults, fallback "zero").
 """
 
 from __future__ import annotations
@@ -69,9 +70,9 @@ def main() -> None:
           f"{'yes' if 'lwpr' in res and res['lwpr']['nmse_mean'] <= 2 * gp else 'no'}")  # fmt: skip
     if args.reference and "lwpr" in res:
         shown = res["lwpr"]["settings"]
-        pls = {k: v for k, v in shown.items() if k not in ("regression", "init_S2")}
+        pls = {k: v for k, v in shown.items() if k not in ("regression", "init_S2", "fallback")}
         ours = res["lwpr"]["nmse_mean"]
-        if pls != shown:  # rls fields: ours with PLS fields of the same init_D
+        if pls != shown:  # rls fields or fallback: ours with PLS fields of the same init_D
             model = LWPR(**_settings(pls))
             prequential(model, data.X_train, data.Y_train)
             ours = float(nmse(data.Y_test, model.predict(data.X_test)).mean())

@@ -22,7 +22,7 @@ from interrobot.storage import read_record
 EXAMPLES = """examples:
   interrobot track youbot --star 2 --out results/track
   interrobot render youbot results/track/trial.npz
-  interrobot render youbot --store /tmp/tr/ youbot_star2_scratch_n5_lwpr_seed0 \\
+  interrobot render youbot --store results/reproduce/store youbot_star2_scratch_n5_lwpr_seed0 \\
       --compare youbot_star2_transfer-pa_from-pincher_d16_src15_n5_lwpr_seed0 --png
   interrobot render youbot --store results/learn KEY:first --compare KEY:last --layout ghost
 """

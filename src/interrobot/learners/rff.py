@@ -158,9 +158,9 @@ def _stream(
         for j in range(i, m):
             for o in range(n_out):
                 Z[i, o] += R[i, j] * w[j, o]
-    done = _stream_rows(
+    done = _stream_rows(  # phi (the one-row scratch of _update's arguments) is not needed
         X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff,
-        phi, P, block,
+        P, block,
     )
     for o in range(n_out):  # w = R⁻¹Z
         for i in range(m):
@@ -180,8 +180,8 @@ STREAM_BLOCK = 32
 
 @njit(cache=True, nogil=True)
 def _stream_rows(
-    X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, phi,
-    P, block,
+    X, Y, xlim, ylim, inv_norm, omega, scale, y_mean, y_scale, sqrt_lam, R, Z, y_sq, n_eff, P,
+    block,
 ):  # pragma: no cover - compiled
     """:func:`_stream`'s rows, on Z, ``block`` rows per sweep over R (the rows before the first
     refused one)."""
@@ -193,7 +193,7 @@ def _stream_rows(
         if not (_gp.all_within(X[t], xlim) and _gp.all_near(Y[t], y_mean, ylim)):
             end = t
             break
-    Phi = np.empty((block, m))  # the rows' features (phi, the one-row scratch, is not needed)
+    Phi = np.empty((block, m))  # the block's features
     Yb = np.empty((block, n_out))
     gamma = np.empty(block)
     for a in range(0, end, block):
