@@ -368,10 +368,16 @@ def test_active_cost_counts_what_a_plain_loop_counts():
 
 
 def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkeypatch):
-    """The rule against a plain reimplementation: PLS and rls init_D ladders, then the other
-    ridges at the best rls step within the bound, at three bounds."""
+    """The rule against a plain reimplementation: PLS and rls init_D ladders, then the ridge
+    ladders at the best rls step within the bound, at three bounds."""
     from interrobot.learners import lwpr as lwpr_module
-    from interrobot.learners.lwpr import DATA_INIT_D, DATA_RLS_RIDGES, active_cost, data_settings
+    from interrobot.learners.lwpr import (
+        DATA_INIT_D,
+        DATA_RLS_RIDGE,
+        DATA_RLS_RIDGE_LADDERS,
+        active_cost,
+        data_settings,
+    )
     from interrobot.learners.rff import data_kernel
 
     X, Y = _rows(300, seed=5)
@@ -386,22 +392,28 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
             model, X[240:])
 
     fitted = []
-    rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGES[0]}
+    rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGE}
     for extra in ({}, rls):
         for ladder in (list(DATA_INIT_D), [list(d * shape) for d in DATA_INIT_D]):
             for i, c in enumerate(ladder):  # a plain ladder: in order, until a step is worse
                 fitted.append(fit({"init_D": c, **extra}))
                 if i and fitted[-1][1] > fitted[-2][1]:
                     break
-    chosen = set()
+    chosen, tried = set(), []
     for bound in (1e9, sorted(a for *_, a in fitted)[2], -1.0):  # all, some, none within
         monkeypatch.setattr(lwpr_module, "DATA_MAX_ACTIVE", bound)
         entries = list(fitted)
         rls_within = [f for f in fitted if "regression" in f[0] and f[2] <= bound]
         if rls_within:
-            at = min(rls_within, key=lambda f: f[1])[0]["init_D"]
-            entries += [fit({"init_D": at, "regression": "rls", "init_S2": r})
-                        for r in DATA_RLS_RIDGES[1:]]  # fmt: skip
+            at, at_score, _ = min(rls_within, key=lambda f: f[1])
+            for ridges in DATA_RLS_RIDGE_LADDERS:  # down, then up, each until a step is worse
+                before = at_score
+                for r in ridges:
+                    entries.append(fit({"init_D": at["init_D"], "regression": "rls",
+                                        "init_S2": r}))  # fmt: skip
+                    if entries[-1][1] > before:
+                        break
+                    before = entries[-1][1]
         within = [f for f in entries if f[2] <= bound]
         want = min(within, key=lambda f: f[1]) if within else min(entries, key=lambda f: f[2])
         settings = data_settings(X, Y, seed=0)
@@ -410,7 +422,10 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
         assert settings["init_alpha"] == 0.01 and settings["fallback"] == "nearest"
         np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
         chosen.add(want[0].get("regression", "pls"))
+        tried.append({f[0]["init_S2"] for f in entries if "init_S2" in f[0]})
     assert chosen == {"pls", "rls"}  # the bounds reach both kinds of field
+    # The ridge ladders stop at a worse step (the first bound) and run to an end (the second).
+    assert tried[:2] == [{1e-3, 1e-2, 0.1}, {1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0}]
 
 
 def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch):

@@ -1104,9 +1104,11 @@ def _activation(q: np.ndarray, kernel: str) -> np.ndarray:
     return np.where(q < 4.0, (1.0 - 0.25 * q) ** 2, 0.0)
 
 
-#: Ridge priors (``init_S2``) of recursive least squares fields the data-set rule tries: the
-#: first along the init_D ladders, the others at the best rls init_D found.
-DATA_RLS_RIDGES = (1e-2, 1e-3, 1e-1, 1.0)
+#: Ridge prior (``init_S2``) of the recursive least squares fields along the data-set rule's
+#: init_D ladders; then, at the best rls init_D found, the ridges of
+#: :data:`DATA_RLS_RIDGE_LADDERS`, down and up from it by decades.
+DATA_RLS_RIDGE = 1e-2
+DATA_RLS_RIDGE_LADDERS = ((1e-3, 1e-4, 1e-5, 1e-6), (1e-1, 1.0, 10.0, 100.0))
 
 
 def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
@@ -1121,8 +1123,10 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
        ℓᵢ on rows drawn with ``seed``), ``d``·(ḡ/ℓᵢ)² with ḡ the geometric mean of the ℓᵢ: as
        wide as round ones on average, wider along the inputs the torques vary slowly with; both
        ladders with the paper's PLS fields, and again with recursive least squares fields
-       (``regression="rls"``) of ridge ``init_S2`` = the first of :data:`DATA_RLS_RIDGES`;
-    2. the other ridges at the best rls init_D of step 1 whose cost is within the bound.
+       (``regression="rls"``) of ridge ``init_S2`` = :data:`DATA_RLS_RIDGE`;
+    2. at the best rls init_D of step 1 whose cost is within the bound, the ridges along
+       :data:`DATA_RLS_RIDGE_LADDERS`, down and up from :data:`DATA_RLS_RIDGE`, each ladder
+       stopping at its first step that validates worse than the one before.
 
     Of the candidates, those whose updates of a validation row cost at most
     :data:`DATA_MAX_ACTIVE` fields of 2 projections (:func:`active_cost`) compete and the best
@@ -1146,15 +1150,20 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
             )
         ]  # fmt: skip
 
-    first_rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGES[0]}
+    first_rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGE}
     entries = [e for steps in ladders for e in scored([{}], steps, True)]
     rls = [e for steps in ladders for e in scored([first_rls], steps, True)]
     entries += rls
     rls_within = [e for e in rls if e[2] <= DATA_MAX_ACTIVE]
     if rls_within:
-        at = min(rls_within, key=lambda e: e[1])[0]["init_D"]
-        others = [{"regression": "rls", "init_S2": r} for r in DATA_RLS_RIDGES[1:]]
-        entries += scored(others, [at], False)
+        at, at_score, _ = min(rls_within, key=lambda e: e[1])
+        for ridges in DATA_RLS_RIDGE_LADDERS:
+            before = at_score
+            for r in ridges:
+                entries += scored([{"regression": "rls", "init_S2": r}], [at["init_D"]], False)
+                if entries[-1][1] > before:
+                    break
+                before = entries[-1][1]
     within = [e for e in entries if e[2] <= DATA_MAX_ACTIVE]
     best = min(within, key=lambda e: e[1]) if within else min(entries, key=lambda e: e[2])
     return {**best[0], **base}
