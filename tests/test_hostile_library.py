@@ -173,6 +173,10 @@ EDITS = {
         dict(fprm=lambda f: np.where(np.arange(len(f)) == K.F_KERNEL, 7.0, f)),
         "fprm: kernel (slot 12) must be 0 or 1; got 7.0",
     ),
+    "fprm fallback=0.5": (
+        dict(fprm=lambda f: np.where(np.arange(len(f)) == K.F_FALLBACK, 0.5, f)),
+        "fprm: fallback (slot 16) must be 0 or 1; got 0.5",
+    ),
     "NaN in rf_c": (dict(rf_c=lambda c: c * np.nan), "rf_c: has non-finite values (NaN or inf)"),
     "rf_c wrong shape": (
         dict(rf_c=lambda c: c[:, :, :2]),

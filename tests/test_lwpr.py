@@ -340,7 +340,7 @@ def test_jacobian_matches_finite_differences(kernel, regression):
 
 
 @pytest.mark.parametrize("regression", ["pls", "rls"])
-def test_nearest_fallback_predicts_with_the_nearest_trustworthy_field(regression):
+def test_nearest_fallback_predicts_with_the_nearest_trustworthy_field(regression, tmp_path):
     """Beyond every RF, fallback "nearest" predicts with a local linear model (its values are
     checked against the plain reference in test_matches_reference) whose slope the jacobian is;
     inside, it changes nothing; "zero" predicts 0 there."""
@@ -369,6 +369,11 @@ def test_nearest_fallback_predicts_with_the_nearest_trustworthy_field(regression
     a, b = LWPR(fallback="nearest", **kw).fit(X, Y), LWPR(fallback="nearest", **kw).fit(X, Y)
     b.update_one(X[0], Y[0])
     np.testing.assert_array_equal(a.update_predict_one(X[0], Y[0], far), b.predict_one(far))
+    # A saved model keeps its fallback.
+    near.save(tmp_path / "near.npz")
+    loaded = load(tmp_path / "near.npz")
+    assert loaded.fallback == "nearest"
+    np.testing.assert_array_equal(loaded.predict(far), near.predict(far))
 
 
 # ------------------------------------------------------------------ estimator contract
