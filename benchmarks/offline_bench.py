@@ -29,9 +29,16 @@ import tempfile
 
 import numpy as np
 
-from interrobot.learners import LEARNERS, LWPR
+from interrobot.learners import LWPR
 from interrobot.learners.base import nmse
-from interrobot.offline import default_learners, evaluate, prequential, read_dataset, warm_up
+from interrobot.offline import (
+    build_learner,
+    default_learners,
+    evaluate,
+    prequential,
+    read_dataset,
+    warm_up,
+)
 
 TARGET_UPDATES_PER_S = 1000.0
 
@@ -51,7 +58,7 @@ def main() -> None:
     speeds = {n: [res[n]["updates_per_s"]] for n in learners}
     for _ in range(args.repeats - 1):
         for n in learners:
-            model = LEARNERS.get(n).estimator(**_settings(res[n]["settings"]))
+            model = build_learner(n, _settings(res[n]["settings"]))
             warm_up(model, data.X_train, data.Y_train)  # as the first run: compiled first
             _, spent = prequential(model, data.X_train, data.Y_train)
             speeds[n].append(len(data.X_train) / spent)
@@ -68,7 +75,10 @@ def main() -> None:
     print(f"goal: an online learner at or below the GP: {'yes' if best <= gp else 'no'} "
           f"(best {best:.4f}); LWPR within 2x: "
           f"{'yes' if 'lwpr' in res and res['lwpr']['nmse_mean'] <= 2 * gp else 'no'}")  # fmt: skip
-    if args.reference and "lwpr" in res:
+    if args.reference and "lwpr" in res and "outputs" in res["lwpr"]["settings"]:
+        print("reference LWPR library: not run (LWPR's rule chose settings per output; the "
+              "library's driver takes one setting for all)")  # fmt: skip
+    elif args.reference and "lwpr" in res:
         shown = res["lwpr"]["settings"]
         pls = {k: v for k, v in shown.items() if k not in ("regression", "init_S2", "fallback")}
         ours = res["lwpr"]["nmse_mean"]
@@ -110,6 +120,8 @@ def reference_lwpr(driver: str, data, shown: dict) -> tuple[float, str]:
 
 def _settings(shown: dict) -> dict:
     """results.json's settings back as the estimator's arguments (lists as arrays)."""
+    if "outputs" in shown:
+        return {"outputs": [_settings(s) for s in shown["outputs"]]}
     return {k: np.asarray(v) if isinstance(v, list) else v for k, v in shown.items()}
 
 

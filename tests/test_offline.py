@@ -334,23 +334,25 @@ def test_validation_ladder_stops_at_the_first_step_that_scores_worse():
 
 def test_active_cost_counts_what_a_plain_loop_counts():
     from interrobot.learners import _lwpr_kernels as K
-    from interrobot.learners.lwpr import EXTRA_PROJECTION_COST, active_cost
+    from interrobot.learners.lwpr import EXTRA_PROJECTION_COST, active_cost, output_costs
 
     X, Y = _rows(300, seed=2)
     for kernel in ("gaussian", "bisquare"):
         model = LWPR(init_D=4.0, init_alpha=0.01, kernel=kernel, norm_in=X.std(axis=0),
                      add_threshold=0.99, init_S2=0.1).fit(X, Y)  # fmt: skip
         rows, code = X[::3], 0 if kernel == "gaussian" else 1
-        want, fields = 0, 0
+        want, fields = np.zeros(model.n_outputs_), 0
         for o in range(model.n_outputs_):
             for rf in model.receptive_fields(o):
                 for x in rows / X.std(axis=0):
                     d = x - rf["c"]
                     if K._kernel_w(float(d @ rf["D"] @ d), code) > K.W_ACTIVE:
-                        want += 1 + EXTRA_PROJECTION_COST * (rf["nreg"] - 2)
+                        want[o] += 1 + EXTRA_PROJECTION_COST * (rf["nreg"] - 2)
                         fields += 1
-        assert active_cost(model, rows, rows=len(rows)) == pytest.approx(want / len(rows))
-        assert fields < want  # some fields grew beyond their first two projections
+        np.testing.assert_allclose(output_costs(model, rows, rows=len(rows)), want / len(rows))
+        assert active_cost(model, rows, rows=len(rows)) == pytest.approx(want.sum() / len(rows))
+        assert want.min() > 0
+        assert fields < want.sum()  # some fields grew beyond their first two projections
         assert 0 < fields / len(rows) < sum(model.n_receptive_fields_)
     # rls fields: each counts its O(n²) update's cost (2 fields of 2 projections at 21 inputs).
     from interrobot.learners.lwpr import rls_field_cost
@@ -377,6 +379,7 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
         DATA_RLS_RIDGE_LADDERS,
         active_cost,
         data_settings,
+        output_costs,
     )
     from interrobot.learners.rff import data_kernel
 
@@ -386,10 +389,11 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     base = dict(init_alpha=0.01, fallback="nearest", norm_in=X.std(axis=0), norm_out=Y.std(axis=0))
 
-    def fit(extra):
+    def fit(extra):  # settings, score, cost, and each output's cost and score
         model = LWPR(**extra, **base).fit(X[:240], Y[:240])
-        return extra, float(nmse(Y[240:], model.predict(X[240:])).mean()), active_cost(
-            model, X[240:])
+        each = nmse(Y[240:], model.predict(X[240:]))
+        costs = output_costs(model, X[240:])
+        return extra, float(each.mean()), active_cost(model, X[240:]), costs, each
 
     fitted = []
     rls = {"regression": "rls", "init_S2": DATA_RLS_RIDGE}
@@ -399,13 +403,13 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
                 fitted.append(fit({"init_D": c, **extra}))
                 if i and fitted[-1][1] > fitted[-2][1]:
                     break
-    chosen, tried = set(), []
-    for bound in (1e9, sorted(a for *_, a in fitted)[2], -1.0):  # all, some, none within
+    chosen, tried, kinds = set(), [], []
+    for bound in (1e9, sorted(f[2] for f in fitted)[2], -1.0):  # all, some, none within
         monkeypatch.setattr(lwpr_module, "DATA_MAX_ACTIVE", bound)
         entries = list(fitted)
         rls_within = [f for f in fitted if "regression" in f[0] and f[2] <= bound]
         if rls_within:
-            at, at_score, _ = min(rls_within, key=lambda f: f[1])
+            at, at_score = min(rls_within, key=lambda f: f[1])[:2]
             for ridges in DATA_RLS_RIDGE_LADDERS:  # down, then up, each until a step is worse
                 before = at_score
                 for r in ridges:
@@ -416,16 +420,27 @@ def test_lwpr_rule_chooses_fields_along_two_ladders_within_the_cost_bound(monkey
                     before = entries[-1][1]
         within = [f for f in entries if f[2] <= bound]
         want = min(within, key=lambda f: f[1]) if within else min(entries, key=lambda f: f[2])
+        # Each output's own best, if they differ, fit the bound together and validate better.
+        picks = [min(within, key=lambda f, o=o: f[4][o]) for o in range(2)] if within else []
+        own = (any(p is not want for p in picks) and sum(p[3][o] for o, p in enumerate(picks))
+               <= bound and np.mean([p[4][o] for o, p in enumerate(picks)]) < want[1])  # fmt: skip
         settings = data_settings(X, Y, seed=0)
-        np.testing.assert_allclose(settings.pop("init_D"), want[0].pop("init_D"), rtol=1e-12)
-        assert {k: settings[k] for k in set(settings) - set(base)} == want[0]
-        assert settings["init_alpha"] == 0.01 and settings["fallback"] == "nearest"
-        np.testing.assert_allclose(settings["norm_in"], X.std(axis=0))
+        per = settings["outputs"] if own else [settings]
+        assert len(per) == (2 if own else 1) and (own or "outputs" not in settings)
+        for o, (got, w) in enumerate(zip(per, picks if own else [want], strict=True)):
+            w = dict(w[0])
+            np.testing.assert_allclose(got.pop("init_D"), w.pop("init_D"), rtol=1e-12)
+            assert {k: got[k] for k in set(got) - set(base)} == w
+            assert got["init_alpha"] == 0.01 and got["fallback"] == "nearest"
+            np.testing.assert_allclose(got["norm_in"], X.std(axis=0))
+            np.testing.assert_allclose(got["norm_out"], Y.std(axis=0)[o] if own else Y.std(0))
         chosen.add(want[0].get("regression", "pls"))
+        kinds.append(own)
         tried.append({f[0]["init_S2"] for f in entries if "init_S2" in f[0]})
     assert chosen == {"pls", "rls"}  # the bounds reach both kinds of field
     # The ridge ladders stop at a worse step (the first bound) and run to an end (the second).
     assert tried[:2] == [{1e-3, 1e-2, 0.1}, {1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0}]
+    assert set(kinds) == {True, False}  # per-output settings at some bound, shared at another
 
 
 def test_code_fingerprint_follows_the_sources_or_else_the_version(monkeypatch):

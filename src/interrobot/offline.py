@@ -45,6 +45,7 @@ from interrobot.learners.base import (
     nmse,
     save_learner,
 )
+from interrobot.learners.per_output import PerOutput
 from interrobot.plotting import plot_prequential
 from interrobot.storage import file_sha256, json_types, read_json, write_csv, write_json
 
@@ -385,6 +386,8 @@ def warm_up(learner, X: np.ndarray, Y: np.ndarray) -> None:
 
 def _model_description(learner) -> dict:
     rfs = n_receptive_fields(learner)
+    if isinstance(learner, PerOutput):
+        rfs = [r for e in learner.estimators_ for r in n_receptive_fields(e) or []] or None
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "learner")
         save_learner(learner, path)
@@ -398,9 +401,18 @@ def _model_description(learner) -> dict:
     return out
 
 
+def build_learner(name: str, settings: dict):
+    """The learner ``name`` with a data-set rule's settings: its estimator, or, for settings
+    ``{"outputs": [settings of output 1, ...]}``, a :class:`PerOutput` of one per output."""
+    estimator = LEARNERS.get(name).estimator
+    if "outputs" in settings:
+        return PerOutput([estimator(**s) for s in settings["outputs"]])
+    return estimator(**settings)
+
+
 def run_online(name: str, data: Dataset, seed: int, passes: int, settings: dict, bar=None) -> dict:
     """One online learner on a data set: its settings, prequential stream, test score."""
-    learner = LEARNERS.get(name).estimator(**settings)
+    learner = build_learner(name, settings)
     warm_up(learner, data.X_train, data.Y_train)
     t0 = time.perf_counter()
     err, spent = prequential(learner, data.X_train, data.Y_train, passes,
@@ -592,7 +604,9 @@ def evaluate(
 
 
 def _shown(settings: dict) -> dict:
-    """Settings as results.json shows them (arrays as lists, rounded)."""
+    """Settings as results.json shows them (arrays as lists, rounded; per output, each's)."""
+    if "outputs" in settings:
+        return {"outputs": [_shown(s) for s in settings["outputs"]]}
     return {k: np.round(np.asarray(v, dtype=float), 6).tolist()
             if isinstance(v, np.ndarray) else v for k, v in settings.items()}  # fmt: skip
 

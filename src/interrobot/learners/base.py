@@ -257,7 +257,9 @@ def data_scales(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 VALIDATION_SHARE = 0.2
 
 
-def validation_scores(candidates, make, X, Y, hyper=None, ladder=False, measure=None):
+def validation_scores(
+    candidates, make, X, Y, hyper=None, ladder=False, measure=None, per_output=False
+):
     """Each candidate's model ``make(candidate)``, fitted to the training rows before the last
     :data:`VALIDATION_SHARE`, scored by its mean nMSE on those last rows (recorded order: what is
     scored comes after what was learned, as a test set's rows do); on the hyper-parameter split
@@ -265,8 +267,8 @@ def validation_scores(candidates, make, X, Y, hyper=None, ladder=False, measure=
     Scores are rounded to 12 digits (so ties are ties). ``ladder``: the candidates are steps
     along one setting (e.g. ever narrower fields), scored in order until one scores worse than
     the step before; the steps after it, which cost more, are not fitted. ``measure(model,
-    X_scored)``: a third entry per candidate, e.g. its cost. Returns [(candidate, score[,
-    measured]), ...] in order."""
+    X_scored)``: a third entry per candidate, e.g. its cost; ``per_output``: a last entry, each
+    output's nMSE. Returns [(candidate, score[, measured][, per-output nMSE]), ...] in order."""
     if hyper is None:
         cut = int(round(len(X) * (1.0 - VALIDATION_SHARE)))
         (Xf, Yf), (Xv, Yv) = (X[:cut], Y[:cut]), (X[cut:], Y[cut:])
@@ -275,8 +277,10 @@ def validation_scores(candidates, make, X, Y, hyper=None, ladder=False, measure=
     out: list[tuple] = []
     for c in candidates:
         model = make(c).fit(Xf, Yf)
-        score = round(float(nmse(Yv, model.predict(Xv)).mean()), 12)
-        out.append((c, score) if measure is None else (c, score, measure(model, Xv)))
+        each = nmse(Yv, model.predict(Xv))
+        entry = (c, round(float(each.mean()), 12))
+        entry += () if measure is None else (measure(model, Xv),)
+        out.append(entry + ((np.round(each, 12),) if per_output else ()))
         if ladder and len(out) > 1 and out[-1][1] > out[-2][1]:
             break
     return out

@@ -1079,8 +1079,13 @@ def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
     in fields of 2 projections: each field (all outputs together) a row activates above the
     update's floor (w > 0.001) counts 1, plus :data:`EXTRA_PROJECTION_COST` for each projection
     it has beyond 2; with ``regression="rls"``, :func:`rls_field_cost`."""
+    return float(output_costs(model, X, rows).sum())
+
+
+def output_costs(model: LWPR, X: np.ndarray, rows: int = 200) -> np.ndarray:
+    """:func:`active_cost` of each output's fields: (n_outputs,)."""
     Xn = X[np.unique(np.linspace(0, len(X) - 1, min(rows, len(X))).astype(int))] / model._s_norm_in
-    total = 0.0
+    costs = np.zeros(model.n_outputs_)
     for o in range(model.n_outputs_):
         rfs = model.receptive_fields(o)
         if not rfs:
@@ -1092,8 +1097,8 @@ def active_cost(model: LWPR, X: np.ndarray, rows: int = 200) -> float:
             cost = np.full(len(rfs), rls_field_cost(model.n_features_in_))
         else:
             cost = 1.0 + EXTRA_PROJECTION_COST * (np.array([rf["nreg"] for rf in rfs]) - 2)
-        total += float(((_activation(q, model.kernel) > K.W_ACTIVE) * cost).sum(axis=1).mean())
-    return total
+        costs[o] = float(((_activation(q, model.kernel) > K.W_ACTIVE) * cost).sum(axis=1).mean())
+    return costs
 
 
 def _activation(q: np.ndarray, kernel: str) -> np.ndarray:
@@ -1131,8 +1136,16 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     Of the candidates, those whose updates of a validation row cost at most
     :data:`DATA_MAX_ACTIVE` fields of 2 projections (:func:`active_cost`) compete and the best
     score wins (a tie: the earlier, PLS before rls, round before shaped); when none is within
-    the bound, the one costing least. init_alpha is the automatic setting's 0.01; the other
-    settings are the class defaults (why not regularised PLS projections: docs/offline.md).
+    the bound, the one costing least.
+
+    3. Each output then takes its own best-validating candidate among those within the bound
+       (LWPR's outputs are independent models), when these differ, their fields together cost
+       at most the bound (:func:`output_costs`) and their mean score is below the shared
+       choice's: the settings are then ``{"outputs": [settings of output 1, ...]}``, for a
+       :class:`~interrobot.learners.per_output.PerOutput` of one-output LWPRs.
+
+    init_alpha is the automatic setting's 0.01; the other settings are the class defaults (why
+    not regularised PLS projections: docs/offline.md).
     """
     norm_in, norm_out = data_scales(X, Y)
     base = {"init_alpha": 0.01, "fallback": "nearest", "norm_in": norm_in, "norm_out": norm_out}
@@ -1140,13 +1153,14 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     shape = np.exp(np.log(ell).mean()) ** 2 / ell**2
     ladders = (DATA_INIT_D, [(d * shape).tolist() for d in DATA_INIT_D])
 
-    def scored(models: list[dict], steps, ladder: bool) -> list[tuple[dict, float, float]]:
+    def scored(models: list[dict], steps, ladder: bool) -> list[tuple]:
+        """(settings, score, cost, each output's cost, each output's score) per candidate."""
         return [
-            ({"init_D": d, **model}, score, cost)
+            ({"init_D": d, **model}, score, float(costs.sum()), costs, each)
             for model in models
-            for d, score, cost in validation_scores(
+            for d, score, costs, each in validation_scores(
                 steps, lambda d, m=model: LWPR(init_D=d, **m, **base), X, Y, hyper, ladder=ladder,
-                measure=active_cost,
+                measure=output_costs, per_output=True,
             )
         ]  # fmt: skip
 
@@ -1156,7 +1170,7 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
     entries += rls
     rls_within = [e for e in rls if e[2] <= DATA_MAX_ACTIVE]
     if rls_within:
-        at, at_score, _ = min(rls_within, key=lambda e: e[1])
+        at, at_score = min(rls_within, key=lambda e: e[1])[:2]
         for ridges in DATA_RLS_RIDGE_LADDERS:
             before = at_score
             for r in ridges:
@@ -1166,7 +1180,16 @@ def data_settings(X: np.ndarray, Y: np.ndarray, seed: int, hyper=None) -> dict:
                 before = entries[-1][1]
     within = [e for e in entries if e[2] <= DATA_MAX_ACTIVE]
     best = min(within, key=lambda e: e[1]) if within else min(entries, key=lambda e: e[2])
-    return {**best[0], **base}
+    # 3. Each output's own best candidate, if together they validate better within the bound.
+    picks = [min(within, key=lambda e, o=o: e[4][o]) for o in range(Y.shape[1])] if within else []
+    if all(p is best for p in picks):
+        return {**best[0], **base}
+    cost = sum(p[3][o] for o, p in enumerate(picks))
+    score = float(np.mean([p[4][o] for o, p in enumerate(picks)]))
+    if cost > DATA_MAX_ACTIVE or not score < best[1]:
+        return {**best[0], **base}
+    return {"outputs": [{**p[0], **base, "norm_out": float(norm_out[o])}
+                        for o, p in enumerate(picks)]}  # fmt: skip
 
 
 def lwpr_settings(spec) -> dict:
