@@ -315,6 +315,16 @@ def test_discount_matches_reference_and_scales_the_forgetting_sums(grad, regress
             model.discount(bad)
 
 
+def _finite_differences(model, x, h):
+    """Central differences of model.predict at x, (n_outputs, n)."""
+    cols = []
+    for j in range(len(x)):
+        dx = np.zeros(len(x))
+        dx[j] = h
+        cols.append((model.predict(x + dx) - model.predict(x - dx)) / (2 * h))
+    return np.column_stack(cols)
+
+
 @pytest.mark.parametrize("kernel,regression", [("gaussian", "pls"), ("bisquare", "pls"),
                                                ("gaussian", "rls")])  # fmt: skip
 def test_jacobian_matches_finite_differences(kernel, regression):
@@ -327,12 +337,7 @@ def test_jacobian_matches_finite_differences(kernel, regression):
     for x in rng.uniform(-0.8, 0.8, size=(10, 3)):
         J = m.jacobian(x)
         assert J.shape == (2, 3) and np.abs(J).max() > 0.1
-        fd = np.empty((2, 3))
-        for j in range(3):
-            dx = np.zeros(3)
-            dx[j] = 1e-6
-            fd[:, j] = (m.predict(x + dx) - m.predict(x - dx)) / 2e-6
-        np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(J, _finite_differences(m, x, 1e-6), rtol=1e-5, atol=1e-6)
     far = np.full(3, 50.0)
     np.testing.assert_array_equal(m.jacobian(far), np.zeros((2, 3)))
     with pytest.raises(InvalidInputError):
@@ -357,12 +362,7 @@ def test_nearest_fallback_predicts_with_the_nearest_trustworthy_field(regression
         assert np.all(y0 == 0.0) and np.all(c0 == 1e20) and np.all(c == 1e20)
         assert np.abs(y).min() > 1e-3
         J = near.jacobian(far)
-        fd = np.empty((2, 3))
-        for j in range(3):
-            dx = np.zeros(3)
-            dx[j] = 1e-4
-            fd[:, j] = (near.predict(far + dx) - near.predict(far - dx)) / 2e-4
-        np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(J, _finite_differences(near, far, 1e-4), rtol=1e-6, atol=1e-8)
         assert np.abs(J).max() > 0.1
         np.testing.assert_array_equal(zero.jacobian(far), np.zeros((2, 3)))
     # The fused update-predict path predicts as predict_one, also beyond every RF.
