@@ -85,3 +85,19 @@ def test_offline_runs_per_output_settings(tmp_path, monkeypatch):
     for x, y in zip(X[:160], Y[:160], strict=True):
         want.partial_fit(x[None], y[None])
     np.testing.assert_allclose(res["nmse"], offline.nmse(Y[160:], want.predict(X[160:])))
+
+
+def test_a_variant_sets_its_settings_in_each_output(monkeypatch):
+    """``lwpr:init_S2=0.5`` on a rule that chose settings per output: each output gets 0.5."""
+    from interrobot.learners import base
+
+    per = {"outputs": [dict(KW), {**KW, "init_D": 30.0}]}
+    real_get = base.LEARNERS.get
+    patched = dataclasses.replace(real_get("lwpr"), data_settings=lambda *a: per)
+    monkeypatch.setattr(base.LEARNERS, "get", lambda n: patched if n == "lwpr" else real_get(n))
+    got = base._variant("lwpr:init_S2=0.5").data_settings(None, None, 0)
+    assert [s["init_S2"] for s in got["outputs"]] == [0.5, 0.5]
+    assert [s["init_D"] for s in got["outputs"]] == [8.0, 30.0]
+    shared = dataclasses.replace(patched, data_settings=lambda *a: dict(KW))
+    monkeypatch.setattr(base.LEARNERS, "get", lambda n: shared if n == "lwpr" else real_get(n))
+    assert base._variant("lwpr:init_S2=0.5").data_settings(None, None, 0)["init_S2"] == 0.5

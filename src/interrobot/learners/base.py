@@ -168,7 +168,10 @@ def _variant(name: str) -> LearnerEntry | None:
     if entry.data_settings is not None:
 
         def from_data(X, Y, seed, hyper=None) -> dict:
-            return {**entry.data_settings(X, Y, seed, hyper), **settings}
+            rule = entry.data_settings(X, Y, seed, hyper)
+            if "outputs" in rule:  # one learner per output: the variant's settings in each
+                return {"outputs": [{**s, **settings} for s in rule["outputs"]]}
+            return {**rule, **settings}
 
     text = ", ".join(f"{k}={v}" for k, v in settings.items())
     return LearnerEntry(factory, f"{entry.label} ({text})", entry.file_name,
